@@ -1,0 +1,99 @@
+"""The generator registry: name -> parameter model, stage count and stage iterator.
+
+Each family module exposes ``GENERATORS: dict[str, GeneratorSpec]``; this module
+collects them so the CLI can look a generator up by the name a config gives.
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterator, Mapping
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+from .errors import ParamError
+from .geometry import Stage
+
+DEFAULT_MAX_BYTES = 4 * 2**30
+
+
+class Params(BaseModel):
+    """Base of every generator's parameter model: unknown keys are errors."""
+
+    model_config = ConfigDict(extra="forbid", arbitrary_types_allowed=True)
+
+
+def _no_objects(name: str) -> Stage:
+    raise KeyError(name)
+
+
+@dataclass(frozen=True)
+class Context:
+    """What a generator may ask of the run besides its params.
+
+    ``max_bytes``: memory budget of one stage; estimate before building and raise
+    ``BudgetError`` with the estimate when it would be exceeded.
+    ``base_dir``: folder of the config file; relative file names in params are
+    relative to it (use :meth:`path`).
+    ``lookup(name)``: the last stage of another object of the scene, in world
+    coordinates (an emitter surface, a collider); raises ``KeyError`` if unknown.
+    """
+
+    max_bytes: int = DEFAULT_MAX_BYTES
+    base_dir: Path = Path(".")
+    lookup: Callable[[str], Stage] = _no_objects
+
+    def path(self, key: str, name: str) -> Path:
+        """Resolve a file name given under params key ``key``; ParamError if it does not exist."""
+        path = (self.base_dir / name).resolve()
+        if not path.is_file():
+            raise ParamError(key, f"file not found: {name} (looked for {path})")
+        return path
+
+
+@dataclass(frozen=True)
+class GeneratorSpec:
+    """How to run one generator.
+
+    ``stages(params, rng, ctx)`` yields stages 0..``stage_count(params)``-1 in
+    order; ``animated`` generators are simulations whose stages are frames (their
+    params carry ``fps`` and ``frames``, filled from the scene's ``animation``).
+    ``dimension(params)`` returns the similarity dimension where one is defined.
+    """
+
+    name: str
+    summary: str
+    params: type[Params]
+    stages: Callable[[Any, np.random.Generator, Context], Iterator[Stage]]
+    stage_count: Callable[[Any], int]
+    family: str
+    presets: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    animated: bool = False
+    dimension: Callable[[Any], float | None] | None = None
+
+
+FAMILY_MODULES = ("fractals", "terrain", "lsystem", "particles", "cloth")
+
+
+def all_generators() -> dict[str, GeneratorSpec]:
+    """Every registered generator, by name (families that are not installed are skipped)."""
+    found: dict[str, GeneratorSpec] = {}
+    for module_name in FAMILY_MODULES:
+        try:
+            module = importlib.import_module(f"{__package__}.{module_name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"{__package__}.{module_name}":
+                raise
+            continue
+        found.update(module.GENERATORS)
+    return found
+
+
+def object_rng(seed: int, name: str) -> np.random.Generator:
+    """The random generator of one object: derived from the scene seed and the object's name,
+    so adding an object does not change another one's geometry."""
+    key = int.from_bytes(hashlib.sha256(name.encode()).digest()[:8], "little")
+    return np.random.default_rng(np.random.SeedSequence([int(seed), key]))
