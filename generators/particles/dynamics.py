@@ -1,0 +1,116 @@
+"""Particle dynamics: the accelerations (gravity, turbulence, attraction, springs, flocking) and the integrator.
+
+Integration is the lecture's semi-implicit Euler, v += a·dt then p += v·dt, with
+drag applied as the exact relaxation v = wind + (v - wind)·exp(-drag·dt/m), which
+stays stable for any drag and time step.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .neighbours import neighbour_pairs, scatter_sum
+from .params import Flocking, ParticleParams, Springs, Turbulence
+from .state import F32, ParticleState
+
+
+class CurlNoise:
+    """Divergence-free turbulence: the curl of a random Fourier-mode vector potential.
+
+    Bridson et al. (2007) take the curl of a noise potential so the field swirls
+    without sources or sinks; with the potential sum_m (k_m × b_m)/|k_m|² sin(k_m·x + φ_m + ω_m t)
+    the curl is sum_m b_m cos(...) with b_m ⊥ k_m (Kraichnan's kinematic turbulence),
+    exactly divergence-free and cheap to evaluate.
+    """
+
+    def __init__(self, turbulence: Turbulence, rng: np.random.Generator) -> None:
+        m = turbulence.modes
+        k = rng.standard_normal((m, 3))
+        k *= (2 * np.pi / turbulence.scale) / np.linalg.norm(k, axis=1, keepdims=True)
+        b = np.cross(k, rng.standard_normal((m, 3)))
+        b /= np.maximum(np.linalg.norm(b, axis=1, keepdims=True), 1e-12)
+        self.k = k.astype(F32)
+        self.b = (b * turbulence.strength * np.sqrt(2.0 / m)).astype(F32)
+        self.phase = rng.uniform(0, 2 * np.pi, m).astype(F32)
+        self.omega = (2 * np.pi * turbulence.speed * rng.uniform(0.5, 1.5, m)).astype(F32)
+
+    def __call__(self, position: np.ndarray, t: float) -> np.ndarray:
+        """The field (3, N) at positions (3, N) and time t."""
+        angle = self.k @ position + (self.phase + self.omega * F32(t))[:, None]
+        return self.b.T @ np.cos(angle)
+
+
+def spring_acceleration(state: ParticleState, springs: Springs) -> np.ndarray:
+    """Hooke springs with damping between every pair of particles closer than springs.radius."""
+    i, j = neighbour_pairs(state.position, springs.radius)
+    d = state.position[:, j] - state.position[:, i]
+    length = np.sqrt(np.einsum("ij,ij->j", d, d))
+    direction = d / np.maximum(length, 1e-9)
+    closing = np.einsum("ij,ij->j", state.velocity[:, j] - state.velocity[:, i], direction)
+    force = (springs.stiffness * (length - springs.rest_length) + springs.damping * closing) * direction
+    n = state.count
+    return ((scatter_sum(i, force, n) - scatter_sum(j, force, n)) / state.mass).astype(F32)
+
+
+def flocking_acceleration(state: ParticleState, flock: Flocking) -> np.ndarray:
+    """Cohesion (to the centre of mass, as in the lecture, or the neighbours'), separation and alignment."""
+    n = state.count
+    p, v = state.position, state.velocity
+    i, j = neighbour_pairs(p, flock.radius)
+    me, mate = np.concatenate([i, j]), np.concatenate([j, i])  # each pair seen from both ends
+    counts = np.bincount(me, minlength=n)
+    has_mates, per_mate = counts > 0, 1.0 / np.maximum(counts, 1)
+    if flock.cohesion_scope == "global":
+        centre = p.mean(axis=1, keepdims=True)
+    else:
+        centre = np.where(has_mates, scatter_sum(me, p[:, mate], n) * per_mate, p)
+    acc = flock.cohesion * (centre - p)
+    acc += flock.alignment * np.where(has_mates, scatter_sum(me, v[:, mate], n) * per_mate - v, 0.0)
+    away = p[:, me] - p[:, mate]
+    dist = np.sqrt(np.einsum("ij,ij->j", away, away))
+    push = np.maximum(0.0, 1.0 - dist / flock.separation_radius) / np.maximum(dist, 1e-9)
+    acc += flock.separation * scatter_sum(me, away * push, n)
+    return acc.astype(F32)
+
+
+def clamp_speed(velocity: np.ndarray, low: float, high: float | None) -> None:
+    """Limit every speed to [low, high] in place (boids keep flying, but not too fast)."""
+    speed = np.sqrt(np.einsum("ij,ij->j", velocity, velocity))
+    target = np.clip(speed, low, np.inf if high is None else high)
+    velocity *= (target / np.maximum(speed, 1e-9)).astype(F32)
+
+
+class Dynamics:
+    """Everything that accelerates a particle, built once per simulation from the params."""
+
+    def __init__(self, params: ParticleParams, rng: np.random.Generator) -> None:
+        self.params = params
+        self.gravity = np.asarray(params.gravity, dtype=F32)[:, None]
+        self.wind = np.asarray(params.wind, dtype=F32)[:, None]
+        self.noise = CurlNoise(params.turbulence, rng) if params.turbulence.strength > 0 else None
+
+    def accelerate(self, state: ParticleState, t: float, dt: float) -> None:
+        """v += a·dt for every force but drag, then the drag relaxation toward the wind; in place."""
+        p, v, params = state.position, state.velocity, self.params
+        v += self.gravity * F32(dt)
+        if self.noise is not None:
+            v += self.noise(p, t) * F32(dt)
+        for attractor in params.attractors:
+            d = np.asarray(attractor.position, dtype=F32)[:, None] - p
+            r2 = np.einsum("ij,ij->j", d, d) + F32(attractor.softening**2)
+            v += d * (F32(attractor.strength * dt) / (r2 * np.sqrt(r2)))
+        if params.springs is not None:
+            v += spring_acceleration(state, params.springs) * F32(dt)
+        if params.flocking is not None:
+            v += flocking_acceleration(state, params.flocking) * F32(dt)
+        if params.drag > 0:
+            v -= self.wind
+            v *= state.damping
+            v += self.wind
+        if params.flocking is not None:
+            clamp_speed(v, params.flocking.min_speed, params.flocking.max_speed)
+
+    @staticmethod
+    def move(state: ParticleState, dt: float) -> None:
+        """p += v·dt and age += dt, in place."""
+        state.position += state.velocity * F32(dt)
+        state.age += F32(dt)
