@@ -304,3 +304,30 @@ def translate_rotate_scale(translate=(0, 0, 0), rotate=(0, 0, 0), scale: float |
     m[:3, :3] = rz @ ry @ rx @ np.diag(s)
     m[:3, 3] = translate
     return m
+
+
+def transform_stage(stage: Stage, matrix: np.ndarray) -> Stage:
+    """The stage with every part moved by a 4x4 similarity transform (radii scale with it)."""
+    m = np.asarray(matrix, dtype=np.float64)
+    if np.allclose(m, np.eye(4)):
+        return stage
+    linear = m[:3, :3]
+    scale = float(abs(np.linalg.det(linear)) ** (1 / 3))
+
+    def move(p: np.ndarray) -> np.ndarray:
+        return (p.astype(np.float64) @ linear.T + m[:3, 3]).astype(FLOAT)
+
+    parts = []
+    for part in stage.parts:
+        g = part.geometry
+        if isinstance(g, Mesh):
+            g = g.transformed(m)
+        elif isinstance(g, Curves):
+            g = Curves(move(g.points), g.radii * scale, g.segments, g.colors)
+        elif isinstance(g, Points):
+            axes = None if g.axes is None else (g.axes.astype(np.float64) @ linear.T).astype(FLOAT)
+            g = Points(move(g.positions), g.radii * scale, g.colors, g.opacity, g.emission, axes)
+        else:
+            g = Instances(g.mesh, np.einsum("ij,kjl->kil", m, g.transforms.astype(np.float64)), g.colors)
+        parts.append(Part(part.name, g, part.role))
+    return Stage(stage.index, tuple(parts), stage.info, stage.time, stage.planar)

@@ -88,7 +88,7 @@ def all_generators() -> dict[str, GeneratorSpec]:
             if exc.name != f"{__package__}.{module_name}":
                 raise
             continue
-        found.update(module.GENERATORS)
+        found.update(getattr(module, "GENERATORS", {}))
     return found
 
 

@@ -1,0 +1,193 @@
+"""Shape buffers + camera + lights -> a Mitsuba scene (built once), updated in place per stage.
+
+Meshes are built in memory (``mi.Mesh`` + ``mi.traverse``); curves start from a
+one-segment file and get their buffers replaced in memory, so no geometry is
+written to disk. Frames after the first only swap buffers (no recompilation).
+"""
+from __future__ import annotations
+
+import math
+import tempfile
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import config as C
+from .framing import View
+from .materials import bsdf_dict, emitter_dict
+from .shapes import ShapeData
+
+
+def _mi():
+    import mitsuba as mi
+
+    return mi
+
+
+def _rgb(value: Any) -> dict:
+    v = [float(value)] * 3 if isinstance(value, (int, float)) else [float(x) for x in value]
+    return {"type": "rgb", "value": v}
+
+
+def sensor_dict(view: View, render: C.RenderSettings) -> dict:
+    mi = _mi()
+    return {
+        "type": "perspective",
+        "fov": float(view.fov),
+        "fov_axis": "smaller",
+        "near_clip": 1e-3,
+        "far_clip": 1e6,
+        "to_world": mi.ScalarTransform4f().look_at(origin=view.position.tolist(), target=view.look_at.tolist(), up=view.up.tolist()),
+        "sampler": {"type": "independent", "sample_count": render.spp},
+        "film": {"type": "hdrfilm", "width": render.width, "height": render.height, "rfilter": {"type": "box"}, "pixel_format": "rgb"},
+    }
+
+
+def light_dicts(lights: list, base_dir: Path) -> dict[str, dict]:
+    """Mitsuba emitters of the config's lights (world is Y-up)."""
+    mi = _mi()
+    out: dict[str, dict] = {}
+    for i, light in enumerate(lights):
+        key = f"light_{i}"
+        if light.type == "constant":
+            out[key] = {"type": "constant", "radiance": _rgb(light.radiance)}
+        elif light.type == "environment":
+            out[key] = {"type": "envmap", "filename": str((base_dir / light.filename).resolve()), "scale": light.scale}
+        elif light.type == "directional":
+            out[key] = {"type": "directional", "direction": [float(x) for x in light.direction], "irradiance": _rgb(light.irradiance)}
+        elif light.type == "sky":
+            el, az = math.radians(light.elevation), math.radians(light.azimuth)
+            # sunsky is Z-up: rotate its frame so that its zenith is our +Y.
+            local_sun = [math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)]
+            out[key] = {
+                "type": "sunsky",
+                "to_world": mi.ScalarTransform4f().rotate([1, 0, 0], -90),
+                "sun_direction": local_sun,
+                "turbidity": light.turbidity,
+                "albedo": light.albedo,
+                "sky_scale": light.scale,
+                "sun_scale": light.sun_scale * light.scale,
+            }
+        elif light.type == "point":
+            out[key] = {"type": "point", "position": [float(x) for x in light.position], "intensity": _rgb(light.intensity)}
+        elif light.type == "area":
+            half = light.size / 2
+            to_world = mi.ScalarTransform4f().look_at(origin=list(light.position), target=list(light.look_at), up=_any_up(light.position, light.look_at))
+            out[key] = {
+                "type": "rectangle",
+                "to_world": to_world @ mi.ScalarTransform4f().scale([half, half, 1]),
+                "emitter": {"type": "area", "radiance": _rgb(light.radiance)},
+                "bsdf": {"type": "diffuse", "reflectance": _rgb(0.0)},
+            }
+    return out
+
+
+def _any_up(position: Any, target: Any) -> list[float]:
+    d = np.asarray(target, float) - np.asarray(position, float)
+    return [0.0, 0.0, 1.0] if abs(d[1]) > 0.99 * np.linalg.norm(d) else [0.0, 1.0, 0.0]
+
+
+@lru_cache(maxsize=1)
+def _seed_curve_file() -> str:
+    folder = Path(tempfile.mkdtemp(prefix="natsim-"))
+    path = folder / "seed-curve.txt"
+    path.write_text("0 0 0 0.001\n0 0.001 0 0.001\n")
+    return str(path)
+
+
+DEGENERATE_MESH = (np.zeros((3, 3), np.float32), np.array([[0, 1, 2]], np.int32))
+DEGENERATE_CURVE = (np.array([[0, 0, 0, 1e-6], [0, 1e-6, 0, 1e-6]], np.float32), np.array([0], np.int32))
+
+
+def _mesh_buffers(shape: ShapeData) -> dict[str, np.ndarray]:
+    """Flat buffers for traverse (an empty mesh keeps one degenerate triangle: Mitsuba needs one)."""
+    positions, faces = (shape.positions, shape.indices) if len(shape.indices) else DEGENERATE_MESH
+    nv = len(positions)
+    out = {"vertex_positions": positions.ravel(), "faces": faces.astype(np.uint32).ravel()}
+    if shape.normals is not None:
+        out["vertex_normals"] = (shape.normals if len(shape.indices) else np.tile([0, 0, 1], (nv, 1))).astype(np.float32).ravel()
+    if shape.uvs is not None:
+        out["vertex_texcoords"] = (shape.uvs if len(shape.indices) else np.zeros((nv, 2))).astype(np.float32).ravel()
+    for name, values in shape.attributes.items():
+        out[name] = (values if len(shape.indices) else np.zeros((nv, values.shape[1]))).astype(np.float32).ravel()
+    return out
+
+
+def _curve_buffers(shape: ShapeData) -> dict[str, Any]:
+    control, segments = (shape.positions, shape.indices) if len(shape.indices) else DEGENERATE_CURVE
+    return {"control_points": control.astype(np.float32).ravel(), "segment_indices": segments.astype(np.uint32), "control_point_count": len(control)}
+
+
+def make_shape(shape: ShapeData) -> Any:
+    """A Mitsuba shape object from buffers, with its BSDF (and emitter) attached."""
+    mi = _mi()
+    has_colors = "vertex_color" in shape.attributes
+    bsdf = bsdf_dict(shape.material, has_colors)
+    if "vertex_opacity" in shape.attributes:
+        bsdf = {"type": "mask", "opacity": {"type": "mesh_attribute", "name": "vertex_opacity"}, "bsdf": bsdf}
+    emitter = emitter_dict(shape.material, "vertex_emission" in shape.attributes)
+    if shape.kind == "curve":
+        spec = {"type": "linearcurve", "filename": _seed_curve_file(), "bsdf": bsdf}
+        if emitter is not None:
+            spec["emitter"] = emitter
+        curve = mi.load_dict(spec)
+        params = mi.traverse(curve)
+        _assign(params, "", _curve_buffers(shape))
+        params.update()
+        return curve
+    props = mi.Properties()
+    props["bsdf"] = mi.load_dict(bsdf)
+    if emitter is not None:
+        props["emitter"] = mi.load_dict(emitter)
+    buffers = _mesh_buffers(shape)
+    mesh = mi.Mesh("mesh", len(buffers["vertex_positions"]) // 3, len(buffers["faces"]) // 3, props, shape.normals is not None, shape.uvs is not None)
+    for name, values in shape.attributes.items():
+        mesh.add_attribute(name, values.shape[1], mi.Float(buffers[name]))
+    params = mi.traverse(mesh)
+    _assign(params, "", {k: v for k, v in buffers.items() if k not in shape.attributes})
+    params.update()
+    return mesh
+
+
+def _assign(params: Any, prefix: str, buffers: dict[str, Any]) -> None:
+    """Set flat buffers on traversed parameters (the caller calls ``params.update()``)."""
+    mi = _mi()
+    for name, values in buffers.items():
+        key = prefix + name
+        if isinstance(values, int):
+            params[key] = values
+        elif values.dtype == np.uint32:
+            params[key] = mi.UInt32(values)
+        else:
+            params[key] = mi.Float(values)
+
+
+def ground_shape(height: float, size: float, material: Any) -> ShapeData:
+    half = size / 2
+    v = np.array([[-half, height, -half], [half, height, -half], [half, height, half], [-half, height, half]], np.float32)
+    uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float32) * (size / 2)
+    return ShapeData("mesh", v, np.array([[0, 2, 1], [0, 3, 2]], np.int32), material, np.tile([0, 1, 0], (4, 1)).astype(np.float32), uv)
+
+
+def build_scene(shapes: dict[str, ShapeData], view: View, render: C.RenderSettings, lights: list, base_dir: Path) -> Any:
+    """Load the Mitsuba scene of one stage (camera, lights, integrator and every shape)."""
+    mi = _mi()
+    scene: dict[str, Any] = {
+        "type": "scene",
+        "integrator": {"type": "path", "max_depth": render.max_depth},
+        "sensor": sensor_dict(view, render),
+    }
+    scene.update(light_dicts(lights, base_dir))
+    for key, shape in shapes.items():
+        scene[key] = make_shape(shape)
+    return mi.load_dict(scene)
+
+
+def update_scene(params: Any, shapes: dict[str, ShapeData]) -> None:
+    """Swap the buffers of every shape in place (counts may change; no recompilation)."""
+    for key, shape in shapes.items():
+        buffers = _curve_buffers(shape) if shape.kind == "curve" else _mesh_buffers(shape)
+        _assign(params, f"{key}.", buffers)
+    params.update()

@@ -1,0 +1,403 @@
+"""The YAML schema of a natsim scene (pydantic models) and its validation with file/key/line errors."""
+from __future__ import annotations
+
+import difflib
+import re
+import types
+import typing
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from natsim.generators.errors import ParamError
+from natsim.generators.registry import GeneratorSpec, Params, all_generators
+
+from .yamlsource import ConfigError, Location, Source, format_loc, load_source
+
+Vec3 = tuple[float, float, float]
+Color = Annotated[tuple[float, float, float], Field(description="linear RGB")]
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
+MAX_PIXELS = 16384 * 16384
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+# ------------------------------------------------------------------ render / camera
+
+
+class RenderSettings(Strict):
+    """Image size, samples and the Mitsuba variant; PNGs get exposure (EV) and a tone curve."""
+
+    width: int = Field(512, ge=8, le=16384)
+    height: int = Field(512, ge=8, le=16384)
+    spp: int = Field(64, ge=1, le=65536)
+    variant: Literal["auto", "cuda_ad_rgb", "llvm_ad_rgb", "scalar_rgb"] = "auto"
+    formats: list[Literal["exr", "png"]] = Field(default_factory=lambda: ["exr", "png"], min_length=1)
+    max_depth: int = Field(8, ge=1, le=64)
+    exposure: float = Field(0.0, ge=-20, le=20)
+    tonemap: Literal["aces", "clamp"] = "aces"
+    max_memory_gb: float = Field(4.0, gt=0, le=512, description="budget for one stage's geometry")
+
+
+class Camera(Strict):
+    """A perspective camera; without ``position`` natsim frames the scene itself."""
+
+    position: Vec3 | None = None
+    look_at: Vec3 | None = None
+    up: Vec3 = (0.0, 1.0, 0.0)
+    fov: float = Field(40.0, gt=0.5, lt=179)
+    view: Literal["auto", "front", "three_quarter", "top"] = "auto"
+    margin: float = Field(1.1, ge=0.5, le=10)
+
+
+# ------------------------------------------------------------------ lights
+
+
+class ConstantLight(Strict):
+    type: Literal["constant"]
+    radiance: float | Color = 0.3
+
+
+class EnvironmentLight(Strict):
+    type: Literal["environment"]
+    filename: str
+    scale: float = Field(1.0, ge=0)
+
+
+class DirectionalLight(Strict):
+    type: Literal["directional"]
+    direction: Vec3 = (-1.0, -1.0, -1.0)
+    irradiance: float | Color = 3.0
+
+
+class SkyLight(Strict):
+    """Mitsuba's sunsky (Hosek-Wilkie sky + sun); elevation/azimuth in degrees (azimuth 0 = +X)."""
+
+    type: Literal["sky"]
+    elevation: float = Field(35.0, ge=-10, le=90)
+    azimuth: float = 135.0
+    turbidity: float = Field(3.0, ge=1, le=10)
+    albedo: float = Field(0.2, ge=0, le=1)
+    scale: float = Field(1.0, ge=0)
+    sun_scale: float = Field(1.0, ge=0)
+
+
+class PointLight(Strict):
+    type: Literal["point"]
+    position: Vec3
+    intensity: float | Color = 10.0
+
+
+class AreaLight(Strict):
+    """A rectangular light of side ``size`` at ``position`` facing ``look_at``."""
+
+    type: Literal["area"]
+    position: Vec3
+    look_at: Vec3 = (0.0, 0.0, 0.0)
+    size: float = Field(1.0, gt=0)
+    radiance: float | Color = 10.0
+
+
+Light = Annotated[
+    Union[ConstantLight, EnvironmentLight, DirectionalLight, SkyLight, PointLight, AreaLight],
+    Field(discriminator="type"),
+]
+
+# ------------------------------------------------------------------ materials
+
+
+class Diffuse(Strict):
+    type: Literal["diffuse"]
+    color: Color = (0.7, 0.7, 0.7)
+    two_sided: bool = False
+
+
+class Plastic(Strict):
+    type: Literal["plastic"]
+    color: Color = (0.5, 0.5, 0.5)
+    roughness: float = Field(0.0, ge=0, le=1)
+    two_sided: bool = False
+
+
+class Conductor(Strict):
+    """A metal by name (Mitsuba's table: Au, Ag, Cu, Al, Cr, ...), optionally rough."""
+
+    type: Literal["conductor"]
+    metal: str = "Au"
+    roughness: float = Field(0.0, ge=0, le=1)
+    two_sided: bool = False
+
+
+class Dielectric(Strict):
+    type: Literal["dielectric"]
+    ior: float = Field(1.5, ge=1.0, le=4.0)
+    roughness: float = Field(0.0, ge=0, le=1)
+    tint: Color = (1.0, 1.0, 1.0)
+
+
+class Emissive(Strict):
+    type: Literal["emissive"]
+    color: Color = (1.0, 0.8, 0.5)
+    strength: float = Field(5.0, ge=0)
+
+
+class VertexColor(Strict):
+    """Per-vertex colors from the generator (terrain altitude colors, particle colors)."""
+
+    type: Literal["vertex_color"]
+    roughness: float | None = Field(None, ge=0, le=1, description="None: diffuse; else rough plastic")
+    two_sided: bool = False
+
+
+class Checker(Strict):
+    """A checkerboard over the mesh UVs (cloth, ground)."""
+
+    type: Literal["checker"]
+    color: Color = (0.8, 0.2, 0.15)
+    color2: Color = (0.9, 0.85, 0.75)
+    scale: float = Field(10.0, gt=0)
+    two_sided: bool = True
+
+
+Material = Annotated[
+    Union[Diffuse, Plastic, Conductor, Dielectric, Emissive, VertexColor, Checker],
+    Field(discriminator="type"),
+]
+
+# ------------------------------------------------------------------ objects and scene
+
+
+class Transform(Strict):
+    translate: Vec3 = (0.0, 0.0, 0.0)
+    rotate: Vec3 = Field((0.0, 0.0, 0.0), description="degrees about X, Y, Z")
+    scale: float | Vec3 = 1.0
+
+
+class SceneObject(Strict):
+    name: str = Field(pattern=NAME_PATTERN)
+    generator: str
+    preset: str | None = None
+    params: dict[str, Any] = Field(default_factory=dict)
+    material: Material | None = None
+    materials: dict[str, Material] = Field(default_factory=dict, description="per part role: leaf, stem, ...")
+    transform: Transform = Field(default_factory=Transform)
+    visible: bool = True
+
+
+class Ground(Strict):
+    """A ground plane under the scene (at the lowest point unless ``height`` is given)."""
+
+    height: float | None = None
+    size: float | None = Field(None, gt=0)
+    material: Material | None = None
+
+
+class Animation(Strict):
+    fps: float = Field(24.0, gt=0, le=1000)
+    frames: int | None = Field(None, ge=1, le=1_000_000)
+    duration: float | None = Field(None, gt=0, le=36_000)
+
+    @property
+    def frame_count(self) -> int | None:
+        if self.frames is not None:
+            return self.frames
+        return None if self.duration is None else max(1, round(self.duration * self.fps))
+
+
+StageSpec = Union[Literal["all", "last"], list[Annotated[int, Field(ge=0)]], str, int]
+
+
+class SceneConfig(Strict):
+    scene: str = Field(pattern=NAME_PATTERN)
+    seed: int = Field(0, ge=0, lt=2**63)
+    render: RenderSettings = Field(default_factory=RenderSettings)
+    camera: Camera = Field(default_factory=Camera)
+    lights: list[Light] | None = None
+    ground: bool | Ground = False
+    objects: list[SceneObject] = Field(min_length=1)
+    stages: StageSpec = "all"
+    animation: Animation = Field(default_factory=Animation)
+
+    @field_validator("objects")
+    @classmethod
+    def _unique_names(cls, objects: list[SceneObject]) -> list[SceneObject]:
+        names = [o.name for o in objects]
+        duplicates = sorted({n for n in names if names.count(n) > 1})
+        if duplicates:
+            raise ValueError(f"object names must be unique; repeated: {', '.join(duplicates)}")
+        return objects
+
+    @property
+    def ground_plane(self) -> Ground | None:
+        if self.ground is True:
+            return Ground()
+        return self.ground or None
+
+
+# ------------------------------------------------------------------ validated scene
+
+
+@dataclass(frozen=True)
+class ObjectPlan:
+    """One object with its generator and validated params."""
+
+    config: SceneObject
+    spec: GeneratorSpec
+    params: Params
+    index: int
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated config: the scene model plus each object's generator and params."""
+
+    source: Source
+    config: SceneConfig
+    objects: tuple[ObjectPlan, ...]
+
+    @property
+    def base_dir(self) -> Path:
+        return self.source.path.resolve().parent
+
+    def error(self, loc: Location, message: str) -> ConfigError:
+        return ConfigError(f"{self.source.where(loc)}: {message}")
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Load, parse and validate a config; raise ConfigError listing every problem found."""
+    source = load_source(path)
+    try:
+        config = SceneConfig.model_validate(source.data)
+    except ValidationError as exc:
+        raise ConfigError(_explain(source, exc, SceneConfig, ())) from None
+    generators = all_generators()
+    plans, problems = [], []
+    for i, obj in enumerate(config.objects):
+        try:
+            plans.append(_plan_object(source, config, obj, i, generators))
+        except ConfigError as exc:
+            problems.append(exc.message)
+    if problems:
+        raise ConfigError("\n".join(problems))
+    return Scene(source, config, tuple(plans))
+
+
+def _plan_object(source: Source, config: SceneConfig, obj: SceneObject, i: int, generators: dict[str, GeneratorSpec]) -> ObjectPlan:
+    loc: Location = ("objects", i)
+    spec = generators.get(obj.generator)
+    if spec is None:
+        hint = _did_you_mean(obj.generator, generators)
+        raise ConfigError(f"{source.where(loc + ('generator',))}: unknown generator {obj.generator!r}.{hint} Run `natsim presets` to list them.")
+    values: dict[str, Any] = {}
+    if obj.preset is not None:
+        if obj.preset not in spec.presets:
+            hint = _did_you_mean(obj.preset, spec.presets)
+            known = ", ".join(sorted(spec.presets)) or "none"
+            raise ConfigError(f"{source.where(loc + ('preset',))}: generator {spec.name!r} has no preset {obj.preset!r}.{hint} Presets: {known}.")
+        values.update(spec.presets[obj.preset])
+    values.update(obj.params)
+    if spec.animated:
+        fields = spec.params.model_fields
+        frames = config.animation.frame_count
+        if "fps" in fields and "fps" not in obj.params and "animation" in source.data:
+            values["fps"] = config.animation.fps
+        if "frames" in fields and "frames" not in obj.params and frames is not None:
+            values["frames"] = frames
+    try:
+        params = spec.params.model_validate(values)
+    except ValidationError as exc:
+        raise ConfigError(_explain(source, exc, spec.params, loc + ("params",))) from None
+    return ObjectPlan(obj, spec, params, i)
+
+
+def param_error(scene: Scene, plan: ObjectPlan, exc: ParamError) -> ConfigError:
+    """A generator's ParamError as a located ConfigError."""
+    key = tuple(int(k) if k.isdigit() else k for k in exc.key.split(".")) if exc.key else ()
+    loc = ("objects", plan.index, "params") + key
+    if key and key[0] not in plan.config.params and plan.config.preset:
+        return ConfigError(f"{scene.source.where(('objects', plan.index, 'preset'))}: {format_loc(('params',) + key)} (from preset {plan.config.preset!r}): {exc.message}")
+    return scene.error(loc, exc.message)
+
+
+# ------------------------------------------------------------------ error explanation
+
+
+def _did_you_mean(word: str, choices: Any) -> str:
+    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1, cutoff=0.6)
+    return f" Did you mean {close[0]!r}?" if close else ""
+
+
+def _fields_at(model: Any, loc: Location) -> list[str]:
+    """Names of the keys allowed at ``loc`` inside ``model`` (for 'did you mean')."""
+    current: Any = model
+    for part in loc:
+        current = _step(current, part)
+        if current is None:
+            return []
+    current = _unwrap(current)
+    if isinstance(current, type) and issubclass(current, BaseModel):
+        return list(current.model_fields)
+    return []
+
+
+def _unwrap(tp: Any) -> Any:
+    while typing.get_origin(tp) is Annotated:
+        tp = typing.get_args(tp)[0]
+    return tp
+
+
+def _step(tp: Any, part: Any) -> Any:
+    tp = _unwrap(tp)
+    origin = typing.get_origin(tp)
+    if origin in (Union, types.UnionType):
+        for member in typing.get_args(tp):
+            member = _unwrap(member)
+            if isinstance(member, type) and issubclass(member, BaseModel):
+                tag = member.model_fields.get("type")
+                if tag is not None and part in typing.get_args(tag.annotation):
+                    return member
+                if part in member.model_fields:
+                    return member.model_fields[part].annotation
+            elif typing.get_origin(member) in (list, dict) and isinstance(part, (int, str)):
+                return _step(member, part)
+        return None
+    if origin is list:
+        return typing.get_args(tp)[0]
+    if origin is dict:
+        return typing.get_args(tp)[1]
+    if isinstance(tp, type) and issubclass(tp, BaseModel):
+        field = tp.model_fields.get(part)
+        return None if field is None else field.annotation
+    return None
+
+
+_TAG_LOC = re.compile(r"^(constant|environment|directional|sky|point|area|diffuse|plastic|conductor|dielectric|emissive|vertex_color|checker)$")
+
+
+def _explain(source: Source, exc: ValidationError, model: Any, prefix: Location) -> str:
+    """One line per pydantic error: file:line: key.path: what is wrong (and a hint)."""
+    lines = []
+    for err in exc.errors(include_url=False):
+        raw_loc = tuple(err["loc"])
+        # Discriminated unions add the tag ('lights', 0, 'sky', 'elevation'): drop it for the user.
+        user_loc = tuple(p for i, p in enumerate(raw_loc) if not (isinstance(p, str) and _TAG_LOC.match(p) and i > 0 and isinstance(raw_loc[i - 1], int)))
+        full = prefix + user_loc
+        kind, msg = err["type"], err["msg"]
+        if kind == "extra_forbidden":
+            hint = _did_you_mean(raw_loc[-1], _fields_at(model, raw_loc[:-1]))
+            allowed = _fields_at(model, raw_loc[:-1])
+            known = f" Known keys: {', '.join(allowed)}." if allowed and not hint else ""
+            lines.append(f"{source.where(full)}: unknown key {raw_loc[-1]!r}.{hint}{known}")
+        elif kind == "missing":
+            lines.append(f"{source.where(full[:-1])}: missing required key {full[-1]!r}.")
+        elif kind == "union_tag_invalid":
+            lines.append(f"{source.where(full + ('type',))}: {msg}.")
+        else:
+            got = err.get("input")
+            shown = "" if isinstance(got, (dict, list)) else f" (got {got!r})"
+            lines.append(f"{source.where(full)}: {msg}{shown}.")
+    return "\n".join(dict.fromkeys(lines))

@@ -1,0 +1,222 @@
+"""One `natsim render`: generate every stage asked for, render it, write files and the manifest."""
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import click
+import numpy as np
+
+from natsim.generators.geometry import Stage, bounding_box
+
+from . import config as C
+from .assemble import ground_shape
+from .framing import default_lights, frame, ground_height
+from .materials import GROUND
+from .outputs import contact_sheet, file_hash, read_png, to_srgb8, write_exr, write_gif, write_json, write_png
+from .pipeline import VERSION, SceneRun
+from .render import Renderer, activate, choose_variant
+from .shapes import ShapeData, stage_shapes
+from .yamlsource import ConfigError
+
+MAX_SAMPLES_PER_PASS = 2**26  # keeps the llvm wavefront small; more samples render in passes
+
+
+@dataclass
+class RenderOptions:
+    out: Path = Path("outputs")
+    stages: Any = None
+    each: bool = False
+    resume: bool = False
+    shard: tuple[int, int] = (1, 1)
+    progress: bool = True
+    gif: bool = True
+
+
+@dataclass
+class StageWorld:
+    """Stage k of the scene: every object at its own stage min(k, last)."""
+
+    index: int
+    by_object: dict[str, Stage] = field(default_factory=dict)
+
+
+def output_dir(out: Path, scene_name: str) -> Path:
+    """``out/<scene>``, created and checked writable; never outside ``out``."""
+    root = out.resolve()
+    folder = (root / scene_name).resolve()
+    if root not in folder.parents:
+        raise ConfigError(f"scene: the name {scene_name!r} would write outside the output folder {root}.")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / f".write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(f"--out: cannot write to the output folder {folder}: {exc.strerror or exc}.") from None
+    return folder
+
+
+def iterate_scene(run: SceneRun, upto: int) -> Any:
+    """Yield StageWorld 0..upto, advancing each object's stage iterator in step."""
+    objects = list(run.scene.objects)
+    iterators = {p.config.name: run.stages(p, upto) for p in objects}
+    current: dict[str, Stage] = {}
+    for k in range(upto + 1):
+        for plan in objects:
+            name = plan.config.name
+            if name not in current or k < run.stage_count(plan):
+                current[name] = next(iterators[name])
+        yield StageWorld(k, dict(current))
+
+
+def scene_bbox(stages: list[Stage]) -> np.ndarray | None:
+    boxes = [b for b in (bounding_box(s) for s in stages) if b is not None]
+    if not boxes:
+        return None
+    return np.stack([np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)])
+
+
+def world_shapes(scene: C.SceneConfig, world: StageWorld, only: str | None, ground: ShapeData | None) -> dict[str, ShapeData]:
+    shapes: dict[str, ShapeData] = {}
+    for obj in scene.objects:
+        if obj.visible and (only is None or obj.name == only):
+            shapes.update(stage_shapes(obj, world.by_object[obj.name]))
+    if ground is not None:
+        shapes["ground"] = ground
+    return shapes
+
+
+def render_passes(renderer: Renderer, shapes: dict[str, ShapeData], seed: int) -> tuple[np.ndarray, dict[str, float]]:
+    """Render with all samples in one pass when small, else average equal passes (same total spp)."""
+    s = renderer.settings
+    pixels = s.width * s.height
+    passes = max(1, -(-pixels * s.spp // MAX_SAMPLES_PER_PASS))
+    if passes == 1:
+        return renderer.render(shapes, seed)
+    per_pass = C.RenderSettings.model_validate({**s.model_dump(), "spp": max(1, s.spp // passes)})
+    original, renderer.settings = renderer.settings, per_pass
+    total, timings = None, {"scene": 0.0, "render": 0.0}
+    try:
+        for p in range(passes):
+            image, t = renderer.render(shapes, seed * 1009 + p)
+            total = image if total is None else total + image
+            timings = {k: timings[k] + t[k] for k in timings}
+    finally:
+        renderer.settings = original
+    return total / passes, timings
+
+
+def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], None]) -> dict[str, Any]:
+    """Render the selected stages of a scene; returns the manifest it wrote."""
+    cfg = scene.config
+    folder = output_dir(options.out, cfg.scene)
+    run = SceneRun(scene, cache_root=folder / ".cache")
+    origin = "--stages" if options.stages is not None else scene.source.where(("stages",))
+    selected = run.select(options.stages if options.stages is not None else cfg.stages, origin)
+    index, count = options.shard
+    selected = selected[index - 1 :: count]
+    if not selected:
+        raise ConfigError(f"--shard {index}/{count}: this shard has no stages to render.")
+    variant, warning = choose_variant(cfg.render.variant)
+    if warning:
+        echo(warning)
+    activate(variant)
+
+    t0 = time.perf_counter()
+    needs_bbox = cfg.camera.position is None or (cfg.ground_plane is not None and (cfg.ground_plane.height is None or cfg.ground_plane.size is None))
+    reference = list(iterate_scene(run, selected[-1]))[-1] if needs_bbox else None
+    bbox = scene_bbox(list(reference.by_object.values())) if reference else None
+    planar = bool(reference) and all(s.planar for s in reference.by_object.values())
+    view = frame(cfg.camera, bbox, planar)
+    lights = cfg.lights if cfg.lights is not None else default_lights(planar)
+    ground = None
+    if cfg.ground_plane is not None:
+        height, size = ground_height(cfg.ground_plane, bbox)
+        ground = ground_shape(height, size, cfg.ground_plane.material or GROUND)
+    targets: list[tuple[str | None, Path]] = [(None, folder)]
+    if options.each:
+        targets += [(o.name, folder / o.name) for o in cfg.objects]
+    renderers = {name: Renderer(view, cfg.render, lights, scene.base_dir) for name, _ in targets}
+    setup = time.perf_counter() - t0
+
+    records: list[dict[str, Any]] = []
+    wanted = set(selected)
+    bar = click.progressbar(length=len(selected), label=f"{cfg.scene}: rendering", file=sys.stderr, show_eta=True, show_pos=True) if options.progress else None
+    gen_start = time.perf_counter()
+    try:
+        for world in iterate_scene(run, selected[-1]):
+            if world.index not in wanted:
+                continue
+            generated = time.perf_counter() - gen_start
+            for name, target in targets:
+                stem = target / f"stage_{world.index:04d}"
+                files = [stem.with_suffix(f".{fmt}") for fmt in cfg.render.formats]
+                if options.resume and all(f.is_file() for f in files):
+                    records.append({"stage": world.index, "object": name, "skipped": True, "files": _hashes(files)})
+                    continue
+                shapes = world_shapes(cfg, world, name, ground)
+                image, timing = render_passes(renderers[name], shapes, cfg.seed + world.index)
+                t_write = time.perf_counter()
+                if "exr" in cfg.render.formats:
+                    write_exr(stem.with_suffix(".exr"), image)
+                if "png" in cfg.render.formats:
+                    write_png(stem.with_suffix(".png"), to_srgb8(image, cfg.render.exposure, cfg.render.tonemap))
+                timing = {"generate": generated, **timing, "write": time.perf_counter() - t_write}
+                records.append({"stage": world.index, "object": name, "seconds": {k: round(v, 4) for k, v in timing.items()}, "files": _hashes(files)})
+            if bar is not None:
+                bar.update(1)
+            gen_start = time.perf_counter()
+    finally:
+        if bar is not None:
+            bar.render_finish()
+
+    manifest = {
+        "scene": cfg.scene,
+        "config": str(scene.source.path),
+        "config_sha256": hashlib.sha256(scene.source.path.read_bytes()).hexdigest(),
+        "seed": cfg.seed,
+        "variant": variant,
+        "versions": _versions(),
+        "stages_selected": selected,
+        "shard": f"{index}/{count}",
+        "setup_seconds": round(setup, 4),
+        "scene_builds": {name or cfg.scene: r.rebuilds for name, r in renderers.items()},
+        "objects": [{"name": p.config.name, "generator": p.spec.name, "stages": run.stage_count(p), "dimension": _dimension(p)} for p in scene.objects],
+        "stages": records,
+    }
+    write_json(folder / "manifest.json", manifest)
+    if "png" in cfg.render.formats:
+        _write_previews(folder, selected, any(p.spec.animated for p in scene.objects), cfg.animation.fps, options)
+    return manifest
+
+
+def _write_previews(folder: Path, selected: list[int], animated: bool, fps: float, options: RenderOptions) -> None:
+    pngs = [folder / f"stage_{k:04d}.png" for k in selected]
+    images = [read_png(p) for p in pngs if p.is_file()]
+    if len(images) > 1:
+        step = -(-len(images) // 36)  # at most 36 thumbnails
+        write_png(folder / "contact_sheet.png", contact_sheet(images[::step]))
+        if animated and options.gif:
+            write_gif(folder / "preview.gif", images, fps)
+
+
+def _hashes(files: list[Path]) -> dict[str, str]:
+    return {f.name: file_hash(f) for f in files if f.is_file()}
+
+
+def _dimension(plan: C.ObjectPlan) -> float | None:
+    return None if plan.spec.dimension is None else plan.spec.dimension(plan.params)
+
+
+def _versions() -> dict[str, str]:
+    import drjit as dr
+    import mitsuba as mi
+
+    return {"natsim": VERSION, "mitsuba": mi.__version__, "drjit": dr.__version__, "numpy": np.__version__, "python": platform.python_version()}
