@@ -1,0 +1,117 @@
+"""Terrain surfaces: heightfield grids to smooth meshes, altitude/slope colouring, a water plane.
+
+Heights run along +Y; the grid spans X and Z, centred on the origin.
+"""
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field
+
+from ..geometry import FLOAT, Mesh, Part
+from ..registry import Params
+
+RGB = tuple[float, float, float]
+
+
+class Palette(Params):
+    """Colours by altitude and slope: beach, grass, rock on steep slopes and high up, snow above the snow line.
+
+    Altitudes are fractions of the terrain's height range (0 = lowest, 1 = highest point).
+    """
+
+    sand: RGB = Field((0.76, 0.70, 0.50), description="beach colour just above the sea level")
+    grass: RGB = Field((0.20, 0.36, 0.10), description="low meadows and forest")
+    alpine: RGB = Field((0.40, 0.42, 0.22), description="high pasture below the rock line")
+    rock: RGB = Field((0.36, 0.32, 0.29), description="bare rock: steep slopes and high ground")
+    snow: RGB = Field((0.93, 0.94, 0.97), description="snow above the snow line on gentle slopes")
+    beach: float = Field(0.03, ge=0, le=1, description="height of the beach band above the sea level")
+    rock_line: float = Field(0.55, ge=0, le=1, description="altitude above which grass gives way to rock")
+    snow_line: float = Field(0.70, ge=0, le=1, description="altitude above which snow settles")
+    rock_slope: float = Field(35.0, gt=0, lt=90, description="slope in degrees above which rock shows through")
+    snow_slope: float = Field(50.0, gt=0, lt=90, description="slope in degrees above which snow slides off")
+
+
+def _smoothstep(lo: float, hi: float, x: np.ndarray) -> np.ndarray:
+    t = np.clip((x - lo) / (hi - lo), 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def _mix(a: np.ndarray, b: RGB, w: np.ndarray) -> np.ndarray:
+    return a + (np.asarray(b, np.float32) - a) * w[:, None]
+
+
+def terrain_colors(altitude: np.ndarray, up: np.ndarray, palette: Palette, sea_level: float | None) -> np.ndarray:
+    """Per-vertex RGB from altitude (fraction of the range) and the y component of the unit normal."""
+    t = np.asarray(altitude, np.float32).reshape(-1)
+    slope = np.degrees(np.arccos(np.clip(np.asarray(up, np.float32).reshape(-1), -1.0, 1.0)))
+    low = 0.0 if sea_level is None else sea_level
+    colors = np.broadcast_to(np.asarray(palette.grass, np.float32), (len(t), 3)).copy()
+    colors = _mix(colors, palette.alpine, _smoothstep(low + 0.15, palette.rock_line, t))
+    colors = _mix(colors, palette.rock, _smoothstep(palette.rock_line - 0.05, palette.rock_line + 0.1, t))
+    colors = _mix(colors, palette.rock, _smoothstep(palette.rock_slope - 8, palette.rock_slope + 8, slope))
+    if sea_level is not None:
+        beach = 1.0 - _smoothstep(sea_level + palette.beach * 0.5, sea_level + palette.beach, t)
+        colors = _mix(colors, palette.sand, beach * (1.0 - _smoothstep(25, 40, slope)))
+    snow = _smoothstep(palette.snow_line - 0.03, palette.snow_line + 0.05, t)
+    snow *= 1.0 - _smoothstep(palette.snow_slope - 10, palette.snow_slope + 5, slope)
+    return np.clip(_mix(colors, palette.snow, snow), 0.0, 1.0).astype(FLOAT)
+
+
+def grid_faces(rows: int, cols: int) -> np.ndarray:
+    """Two triangles per cell of a rows x cols vertex grid (row-major), wound so +Y faces up."""
+    v00 = (np.arange(rows - 1, dtype=np.int32)[:, None] * cols + np.arange(cols - 1, dtype=np.int32)[None, :]).ravel()
+    faces = np.empty((len(v00), 2, 3), dtype=np.int32)
+    faces[:, 0, 0] = v00
+    faces[:, 0, 1] = v00 + cols
+    faces[:, 0, 2] = v00 + 1
+    faces[:, 1, 0] = v00 + 1
+    faces[:, 1, 1] = v00 + cols
+    faces[:, 1, 2] = v00 + cols + 1
+    return faces.reshape(-1, 3)
+
+
+def heightfield_mesh(
+    heights: np.ndarray, size: float, height_range: tuple[float, float], palette: Palette, sea_level: float | None
+) -> Mesh:
+    """A (rows, cols) grid of world heights -> Mesh with analytic smooth normals, UVs and vertex colours.
+
+    Row i runs along +Z, column j along +X; the grid spans ``size`` in X (Z keeps the aspect).
+    ``height_range`` (lo, hi) maps altitudes to [0, 1] for the palette.
+    """
+    h = np.asarray(heights, dtype=np.float32)
+    rows, cols = h.shape
+    cell = size / (cols - 1)
+    xs = (np.arange(cols, dtype=np.float32) - (cols - 1) / 2) * cell
+    zs = (np.arange(rows, dtype=np.float32) - (rows - 1) / 2) * cell
+    vertices = np.empty((rows, cols, 3), dtype=np.float32)
+    vertices[..., 0] = xs[None, :]
+    vertices[..., 1] = h
+    vertices[..., 2] = zs[:, None]
+    dz, dx = np.gradient(h, cell) if min(rows, cols) > 1 else (np.zeros_like(h), np.zeros_like(h))
+    normals = np.empty((rows, cols, 3), dtype=np.float32)
+    normals[..., 0] = -dx
+    normals[..., 1] = 1.0
+    normals[..., 2] = -dz
+    normals /= np.sqrt(np.einsum("ijk,ijk->ij", normals, normals))[..., None]
+    uvs = np.empty((rows, cols, 2), dtype=np.float32)
+    uvs[..., 0] = np.linspace(0.0, 1.0, cols, dtype=np.float32)[None, :]
+    uvs[..., 1] = np.linspace(0.0, 1.0, rows, dtype=np.float32)[:, None]
+    lo, hi = height_range
+    altitude = (h - lo) / max(hi - lo, 1e-12)
+    colors = terrain_colors(altitude, normals[..., 1], palette, sea_level)
+    return Mesh(vertices.reshape(-1, 3), grid_faces(rows, cols), normals.reshape(-1, 3), uvs.reshape(-1, 2), colors)
+
+
+def water_part(x_extent: tuple[float, float], z_extent: tuple[float, float], level: float) -> Part:
+    """A flat quad at y = ``level`` over the given extents, role "water"."""
+    (x0, x1), (z0, z1) = x_extent, z_extent
+    vertices = np.array([[x0, level, z0], [x1, level, z0], [x0, level, z1], [x1, level, z1]], dtype=np.float32)
+    faces = np.array([[0, 2, 1], [1, 2, 3]], dtype=np.int32)
+    normals = np.tile(np.array([[0.0, 1.0, 0.0]], np.float32), (4, 1))
+    uvs = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=np.float32)
+    return Part("water", Mesh(vertices, faces, normals, uvs), role="water")
+
+
+def mesh_bytes_per_vertex() -> int:
+    """Bytes of one heightfield vertex in the output mesh (positions, normals, uvs, colours, 2 faces)."""
+    return 4 * (3 + 3 + 2 + 3) + 2 * 3 * 4
