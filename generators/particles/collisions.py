@@ -112,6 +112,7 @@ class HeightGrid:
     def sample(self, x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Height and its slopes dh/dx, dh/dz at (x, z) (clamped to the grid's edge)."""
         rows, cols = self.h.shape
+        x, z = np.asarray(x, dtype=np.float64), np.asarray(z, dtype=np.float64)
         u = np.clip((x - self.x0) / self.dx, 0, cols - 1 - 1e-9)
         w = np.clip((z - self.z0) / self.dz, 0, rows - 1 - 1e-9)
         i, j = np.floor(w).astype(np.int64), np.floor(u).astype(np.int64)

@@ -1,8 +1,9 @@
 """Particle dynamics: the accelerations (gravity, turbulence, attraction, springs, flocking) and the integrator.
 
-Integration is the lecture's semi-implicit Euler, v += a·dt then p += v·dt, with
-drag applied as the exact relaxation v = wind + (v - wind)·exp(-drag·dt/m), which
-stays stable for any drag and time step.
+Integration is the lecture's semi-implicit Euler, v += a·dt then p += v·dt. With
+drag k the velocity update is the exponential integrator
+v = wind + (v - wind)·e + a·(1 - e)/k, e = exp(-k·dt/m) per unit mass, exact for a
+constant acceleration and stable for any drag and time step.
 """
 from __future__ import annotations
 
@@ -89,23 +90,26 @@ class Dynamics:
         self.noise = CurlNoise(params.turbulence, rng) if params.turbulence.strength > 0 else None
 
     def accelerate(self, state: ParticleState, t: float, dt: float) -> None:
-        """v += a·dt for every force but drag, then the drag relaxation toward the wind; in place."""
+        """Update the velocities over one substep, in place: v += a·dt, or the drag integrator when drag > 0."""
         p, v, params = state.position, state.velocity, self.params
-        v += self.gravity * F32(dt)
+        acc = self.gravity
         if self.noise is not None:
-            v += self.noise(p, t) * F32(dt)
+            acc = acc + self.noise(p, t)
         for attractor in params.attractors:
             d = np.asarray(attractor.position, dtype=F32)[:, None] - p
             r2 = np.einsum("ij,ij->j", d, d) + F32(attractor.softening**2)
-            v += d * (F32(attractor.strength * dt) / (r2 * np.sqrt(r2)))
+            acc = acc + d * (F32(attractor.strength) / (r2 * np.sqrt(r2)))
         if params.springs is not None:
-            v += spring_acceleration(state, params.springs) * F32(dt)
+            acc = acc + spring_acceleration(state, params.springs)
         if params.flocking is not None:
-            v += flocking_acceleration(state, params.flocking) * F32(dt)
+            acc = acc + flocking_acceleration(state, params.flocking)
         if params.drag > 0:
             v -= self.wind
             v *= state.damping
             v += self.wind
+            v += acc * state.drive
+        else:
+            v += acc * F32(dt)
         if params.flocking is not None:
             clamp_speed(v, params.flocking.min_speed, params.flocking.max_speed)
 

@@ -102,7 +102,7 @@ class Emitter(Params):
     half_extent: Vec3 = Field((1.0, 1.0, 1.0), description="box: half its side lengths (the lecture's [-1, 1]³)")
     object: str | None = Field(None, description="mesh: name of another object of the scene to emit from")
     file: str | None = Field(None, description="mesh: a mesh file (PLY, OBJ, STL, GLB), relative to the config")
-    within: tuple[Vec3, Vec3] | None = Field(None, description="mesh: only emit from the part inside this box")
+    within: tuple[Vec3, Vec3] | None = Field(None, description="mesh: only emit from faces whose centroid is inside this box")
 
 
 class Turbulence(Params):

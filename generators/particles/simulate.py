@@ -97,7 +97,7 @@ class Simulation:
             position=pos.T.astype(F32), velocity=vel.T.astype(F32), age=np.zeros(count, F32), lifetime=lifetime,
             size=spread(p.size, count, rng, low=0.0), color=spread_color(p.color, count, rng, color),
             opacity=spread(p.opacity, count, rng, low=0.0), glow=spread(p.glow, count, rng, low=0.0), mass=mass,
-            damping=np.exp(-p.drag * self.dt / mass).astype(F32), start=pos.T.astype(F32))
+            start=pos.T.astype(F32), **self._drag_factors(mass))
         if p.subframe_birth and spread_in_frame:
             since = (rng.random(count) * self.frame_dt).astype(F32)
             gravity = np.asarray(p.gravity, dtype=F32)[:, None]
@@ -105,6 +105,13 @@ class Simulation:
             born.velocity += gravity * since
             born.age += since
         return born
+
+    def _drag_factors(self, mass: np.ndarray) -> dict[str, np.ndarray]:
+        """Per-particle factors of the drag integrator over one substep (see dynamics)."""
+        drag = self.params.drag
+        damping = np.exp(-drag * self.dt / mass.astype(np.float64))
+        drive = (1.0 - damping) * mass / drag if drag > 0 else np.full(len(mass), self.dt)
+        return {"damping": damping.astype(F32), "drive": drive.astype(F32)}
 
     def _emit(self, frame: int) -> tuple[ParticleState, bool]:
         count, bursts, clamped = self._births(frame)

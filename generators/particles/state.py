@@ -26,6 +26,7 @@ class ParticleState:
     glow: np.ndarray  # (N,) emission strength at birth
     mass: np.ndarray  # (N,)
     damping: np.ndarray  # (N,) velocity relaxation factor per substep, exp(-drag·dt/mass)
+    drive: np.ndarray  # (N,) what an acceleration adds to velocity per substep under drag, (1 - damping)·mass/drag
     start: np.ndarray  # (3, N) position at the start of the current frame (for streaks)
 
     @classmethod
