@@ -83,20 +83,20 @@ def diamond_square(levels: int, hurst: float, rng: np.random.Generator, periodic
     return h
 
 
-def _ring_blocks(level: int) -> list[tuple[slice, slice]]:
-    """Blocks of the rfft half-plane whose max(|fy|, fx) lies in [2^(level-1), 2^level) on a 2^L grid.
+def _ring_blocks(level: int, n: int) -> list[tuple[slice, slice]]:
+    """Blocks of the rfft half-plane (rows fy in numpy's order, columns fx >= 0) of a 2^L = n grid
+    whose max(|fy|, fx) lies in (b/2, b], b = 2^(level-1): the frequencies level k adds.
 
-    Rows index fy by numpy's fft ordering (negative fy at the end), so the same slices
-    are valid for any L >= level; level 0 is the single mean coefficient (0, 0).
+    Their shapes depend on the level only, so the same draws land on the same frequencies for
+    any grid size (on the finest level the rows +b and -b coincide: the Nyquist row).
     """
-    if level == 0:
-        return [(slice(0, 1), slice(0, 1))]
-    a = 1 << (level - 1)
+    b = 1 << (level - 1)
+    a = b // 2
     return [
-        (slice(0, 2 * a), slice(a, 2 * a)),  # fx in [a, 2a), fy in [0, 2a)
-        (slice(-2 * a, None), slice(a, 2 * a)),  # fx in [a, 2a), fy in [-2a, 0)
-        (slice(a, 2 * a), slice(0, a)),  # fx in [0, a), fy in [a, 2a)
-        (slice(-2 * a, -a), slice(0, a)),  # fx in [0, a), fy in [-2a, -a)
+        (slice(0, b + 1), slice(a + 1, b + 1)),  # fx in (a, b], fy in [0, b]
+        (slice(n - b, n), slice(a + 1, b + 1)),  # fx in (a, b], fy in [-b, 0)
+        (slice(a + 1, b + 1), slice(0, a + 1)),  # fx in [0, a], fy in (a, b]
+        (slice(n - b, n - a), slice(0, a + 1)),  # fx in [0, a], fy in [-b, -a)
     ]
 
 
@@ -111,7 +111,7 @@ def fbm_spectrum(levels: int, hurst: float, rng: np.random.Generator, gaussian: 
     parts = spectrum.view(np.float32).reshape(n, n // 2 + 1, 2)
     half = np.float32(0.5)
     for level in range(1, levels + 1):
-        for rows, cols in _ring_blocks(level):
+        for rows, cols in _ring_blocks(level, n):
             block = parts[rows, cols]
             if gaussian:
                 block[...] = rng.standard_normal(block.shape, dtype=np.float32)

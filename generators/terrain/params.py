@@ -71,13 +71,14 @@ class TrianglesParams(SurfaceParams):
 class HeightfieldParams(SurfaceParams):
     """A square heightfield on a (2^n + 1)^2 grid, stages = refinement levels, then erosion."""
 
-    grid: int = Field(257, ge=2, description="samples per side: 2^n + 1 (3, 5, 9, …, 257, 513, 1025, 2049, 4097)")
+    grid: int = Field(257, description="samples per side: 2^n + 1 (3, 5, 9, …, 257, 513, 1025, 2049, 4097)")
     size: float = Field(10.0, gt=0, description="width of the terrain in metres (X and Z)")
     height: float = Field(2.5, gt=0, description="height of the finest level's range in metres")
     hurst: float = Field(0.8, gt=0, le=1, description="H: roughness exponent; fractal dimension 3 − H")
     noise: Literal["uniform", "gaussian"] = Field(
         "uniform", description="offset distribution (unit variance; uniform is 4x faster to draw)")
     erosion: Erosion | None = Field(None, description="optional thermal or hydraulic erosion after the last level")
+    skirt: float = Field(0.0, ge=0, description="walls from the border down to y = −skirt (a diorama block); 0: none")
 
     @field_validator("grid")
     @classmethod

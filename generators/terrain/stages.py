@@ -12,7 +12,7 @@ from . import hashing, heightfield, profile, subdivision
 from .erosion import erode
 from .params import (DiamondSquareParams, FbmParams, HeightfieldParams, Midpoint1DParams, MidpointParams,
                      ProfileParams, TrianglesParams, levels_of)
-from .surface import heightfield_mesh, mesh_bytes_per_vertex, terrain_colors, water_part
+from .surface import heightfield_mesh, mesh_bytes_per_vertex, skirt_mesh, terrain_colors, water_part
 
 # working memory per heightfield sample on top of the mesh: float64 erosion state and normals
 _WORK_BYTES_PER_SAMPLE = 96
@@ -128,8 +128,12 @@ def _heightfield_stages(p: HeightfieldParams, levels: Iterator[np.ndarray], fina
         mesh = heightfield_mesh(heights, p.size, (0.0, p.height), p.palette, p.sea_level)
         info |= {"grid": heights.shape[0], "vertices": len(mesh.vertices), "faces": len(mesh.faces),
                  "min_y": float(heights.min()), "max_y": float(heights.max())}
-        parts = (Part("terrain", mesh),) if water is None else (Part("terrain", mesh), water)
-        return Stage(index, parts, info)
+        parts = [Part("terrain", mesh)]
+        if p.skirt > 0:
+            parts.append(Part("skirt", skirt_mesh(heights, p.size, -p.skirt, p.palette.rock)))
+        if water is not None:
+            parts.append(water)
+        return Stage(index, tuple(parts), info)
 
     k = -1
     for k, level in enumerate(levels):

@@ -32,7 +32,7 @@ class Palette(Params):
 
 
 def _smoothstep(lo: float, hi: float, x: np.ndarray) -> np.ndarray:
-    t = np.clip((x - lo) / (hi - lo), 0.0, 1.0)
+    t = np.clip((x - lo) / max(hi - lo, 1e-6), 0.0, 1.0)
     return t * t * (3.0 - 2.0 * t)
 
 
@@ -115,3 +115,39 @@ def water_part(x_extent: tuple[float, float], z_extent: tuple[float, float], lev
 def mesh_bytes_per_vertex() -> int:
     """Bytes of one heightfield vertex in the output mesh (positions, normals, uvs, colours, 2 faces)."""
     return 4 * (3 + 3 + 2 + 3) + 2 * 3 * 4
+
+
+def skirt_mesh(heights: np.ndarray, size: float, bottom: float, color: RGB) -> Mesh:
+    """Vertical walls from the heightfield's border down to y = ``bottom``, facing outwards
+    (a diorama block instead of a paper-thin edge)."""
+    h = np.asarray(heights, dtype=np.float32)
+    rows, cols = h.shape
+    cell = size / (cols - 1)
+    xs = (np.arange(cols) - (cols - 1) / 2) * cell
+    zs = (np.arange(rows) - (rows - 1) / 2) * cell
+    x_lo, x_hi, z_lo, z_hi = xs[0], xs[-1], zs[0], zs[-1]
+    sides = [  # (x, z, heights, outward normal)
+        (xs, np.full(cols, z_lo), h[0], (0.0, 0.0, -1.0)),
+        (xs, np.full(cols, z_hi), h[-1], (0.0, 0.0, 1.0)),
+        (np.full(rows, x_lo), zs, h[:, 0], (-1.0, 0.0, 0.0)),
+        (np.full(rows, x_hi), zs, h[:, -1], (1.0, 0.0, 0.0)),
+    ]
+    meshes_v, meshes_f, meshes_n = [], [], []
+    offset = 0
+    for x, z, top, outward in sides:
+        n = len(x)
+        vertices = np.concatenate([np.stack([x, top, z], 1), np.stack([x, np.full(n, bottom), z], 1)])
+        i = np.arange(n - 1)
+        faces = np.concatenate([np.stack([i, i + n, i + 1], 1), np.stack([i + 1, i + n, i + n + 1], 1)])
+        e1, e2 = vertices[faces[0, 1]] - vertices[faces[0, 0]], vertices[faces[0, 2]] - vertices[faces[0, 0]]
+        if np.dot(np.cross(e1, e2), outward) < 0:
+            faces = faces[:, ::-1]
+        meshes_v.append(vertices)
+        meshes_f.append(faces + offset)
+        meshes_n.append(np.tile(np.asarray(outward, np.float32), (2 * n, 1)))
+        offset += 2 * n
+    vertices = np.concatenate(meshes_v)
+    colors = np.tile(np.asarray(color, np.float32), (len(vertices), 1))
+    shade = np.clip((vertices[:, 1] - bottom) / max(float(h.max()) - bottom, 1e-12), 0.0, 1.0)
+    colors *= (0.45 + 0.55 * shade)[:, None]  # darker towards the bottom, like soil under rock
+    return Mesh(vertices, np.concatenate(meshes_f), np.concatenate(meshes_n), None, colors)
