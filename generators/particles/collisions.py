@@ -37,7 +37,8 @@ def respond(p: np.ndarray, v: np.ndarray, hit: np.ndarray, depth: np.ndarray, no
 def collide_plane(p: np.ndarray, v: np.ndarray, plane: Plane) -> None:
     """The half-space below the plane is solid."""
     n = unit(plane.normal, "collisions.planes.normal").astype(F32)
-    distance = n @ (p - np.asarray(plane.point, dtype=F32)[:, None])
+    offset = F32(n @ np.asarray(plane.point, dtype=np.float64))
+    distance = sum(n[axis] * p[axis] for axis in np.flatnonzero(n)) - offset  # skips the zero components
     hit = np.flatnonzero(distance < 0)
     if len(hit):
         respond(p, v, hit, -distance[hit], np.repeat(n[:, None], len(hit), axis=1), plane.restitution, plane.friction)

@@ -80,6 +80,15 @@ def clamp_speed(velocity: np.ndarray, low: float, high: float | None) -> None:
     velocity *= (target / np.maximum(speed, 1e-9)).astype(F32)
 
 
+def add_scaled(v: np.ndarray, acc: np.ndarray, scale: np.ndarray | np.float32) -> None:
+    """v += acc·scale in place; a uniform acceleration (3, 1) such as gravity touches only its non-zero rows."""
+    if acc.shape[1] == 1:
+        for axis in np.flatnonzero(acc[:, 0]):
+            v[axis] += acc[axis, 0] * scale
+    else:
+        v += acc * scale
+
+
 class Dynamics:
     """Everything that accelerates a particle, built once per simulation from the params."""
 
@@ -87,6 +96,7 @@ class Dynamics:
         self.params = params
         self.gravity = np.asarray(params.gravity, dtype=F32)[:, None]
         self.wind = np.asarray(params.wind, dtype=F32)[:, None]
+        self.windy = bool(np.any(self.wind))
         self.noise = CurlNoise(params.turbulence, rng) if params.turbulence.strength > 0 else None
 
     def accelerate(self, state: ParticleState, t: float, dt: float) -> None:
@@ -104,12 +114,14 @@ class Dynamics:
         if params.flocking is not None:
             acc = acc + flocking_acceleration(state, params.flocking)
         if params.drag > 0:
-            v -= self.wind
+            if self.windy:
+                v -= self.wind
             v *= state.damping
-            v += self.wind
-            v += acc * state.drive
+            if self.windy:
+                v += self.wind
+            add_scaled(v, acc, state.drive)
         else:
-            v += acc * F32(dt)
+            add_scaled(v, acc, F32(dt))
         if params.flocking is not None:
             clamp_speed(v, params.flocking.min_speed, params.flocking.max_speed)
 
