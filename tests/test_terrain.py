@@ -219,13 +219,13 @@ def test_erosion_conserves_mass_and_stays_finite(kind):
     h = (h - h.min()) / (h.max() - h.min()) * 2.0
     cell = 5.0 / 64
     mass = h.sum()
-    steep = lambda g: np.mean(np.abs(np.diff(g, axis=0)) > np.tan(np.radians(30)) * cell)
+    steep = lambda g: np.maximum(np.abs(np.diff(g, axis=0)) - np.tan(np.radians(30)) * cell, 0).sum()
     for eroded, sediment in erode(h, cell, Erosion(type=kind, iterations=3, steps=40)):
         assert np.isfinite(eroded).all()
         assert abs(eroded.sum() + sediment - mass) < 0.01 * mass
     assert not np.array_equal(eroded, h)
     if kind == "thermal":
-        assert steep(eroded) < 0.7 * steep(h)  # slopes above the talus angle slump
+        assert steep(eroded) < 0.5 * steep(h)  # the drops beyond the talus angle slump
 
 
 def test_erosion_stages_follow_refinement():
