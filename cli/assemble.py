@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 import tempfile
-from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -89,12 +88,14 @@ def _any_up(position: Any, target: Any) -> list[float]:
     return [0.0, 0.0, 1.0] if abs(d[1]) > 0.99 * np.linalg.norm(d) else [0.0, 1.0, 0.0]
 
 
-@lru_cache(maxsize=1)
-def _seed_curve_file() -> str:
-    folder = Path(tempfile.mkdtemp(prefix="natsim-"))
-    path = folder / "seed-curve.txt"
-    path.write_text("0 0 0 0.001\n0 0.001 0 0.001\n")
-    return str(path)
+def write_curve_file(path: Path, control: np.ndarray, segments: np.ndarray) -> None:
+    """Mitsuba's curve text format: ``x y z radius`` per line, a blank line between curves."""
+    breaks = np.flatnonzero(np.diff(segments) != 1) + 1
+    runs = [control[run[0] : run[-1] + 2] for run in np.split(segments, breaks)]
+    with open(path, "w") as handle:
+        for run in runs:
+            np.savetxt(handle, run, fmt="%.8g")
+            handle.write("\n")
 
 
 DEGENERATE_MESH = (np.zeros((3, 3), np.float32), np.array([[0, 1, 2]], np.int32))
@@ -129,39 +130,37 @@ def make_shape(shape: ShapeData) -> Any:
         bsdf = {"type": "mask", "opacity": {"type": "mesh_attribute", "name": "vertex_opacity"}, "bsdf": bsdf}
     emitter = emitter_dict(shape.material, "vertex_emission" in shape.attributes)
     if shape.kind == "curve":
-        spec = {"type": "linearcurve", "filename": _seed_curve_file(), "bsdf": bsdf}
-        if emitter is not None:
-            spec["emitter"] = emitter
-        curve = mi.load_dict(spec)
-        params = mi.traverse(curve)
-        _assign(params, "", _curve_buffers(shape))
-        params.update()
-        return curve
+        # Curves only load from a file; later stages replace their buffers in memory.
+        control, segments = (shape.positions, shape.indices) if len(shape.indices) else DEGENERATE_CURVE
+        with tempfile.TemporaryDirectory(prefix="natsim-") as folder:
+            path = Path(folder) / "curves.txt"
+            write_curve_file(path, control, segments)
+            spec = {"type": "linearcurve", "filename": str(path), "bsdf": bsdf}
+            if emitter is not None:
+                spec["emitter"] = emitter
+            return mi.load_dict(spec)
     props = mi.Properties()
     props["bsdf"] = mi.load_dict(bsdf)
     if emitter is not None:
         props["emitter"] = mi.load_dict(emitter)
     buffers = _mesh_buffers(shape)
     mesh = mi.Mesh("mesh", len(buffers["vertex_positions"]) // 3, len(buffers["faces"]) // 3, props, shape.normals is not None, shape.uvs is not None)
-    for name, values in shape.attributes.items():
-        mesh.add_attribute(name, values.shape[1], mi.Float(buffers[name]))
     params = mi.traverse(mesh)
+    float_array = type(params["vertex_positions"])
+    for name, values in shape.attributes.items():
+        mesh.add_attribute(name, values.shape[1], float_array(buffers[name]))
     _assign(params, "", {k: v for k, v in buffers.items() if k not in shape.attributes})
     params.update()
     return mesh
 
 
 def _assign(params: Any, prefix: str, buffers: dict[str, Any]) -> None:
-    """Set flat buffers on traversed parameters (the caller calls ``params.update()``)."""
-    mi = _mi()
+    """Set flat buffers on traversed parameters, in the array type the variant uses there
+    (``mi.Float`` for JIT variants, ``drjit.scalar.ArrayXf`` for scalar); the caller calls
+    ``params.update()``."""
     for name, values in buffers.items():
         key = prefix + name
-        if isinstance(values, int):
-            params[key] = values
-        elif values.dtype == np.uint32:
-            params[key] = mi.UInt32(values)
-        else:
-            params[key] = mi.Float(values)
+        params[key] = values if isinstance(values, int) else type(params[key])(values)
 
 
 def ground_shape(height: float, size: float, material: Any) -> ShapeData:

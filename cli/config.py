@@ -270,23 +270,45 @@ class Scene:
 def load_scene(path: str | Path) -> Scene:
     """Load, parse and validate a config; raise ConfigError listing every problem found."""
     source = load_source(path)
+    problems: list[str] = []
     try:
-        config = SceneConfig.model_validate(source.data)
+        config: SceneConfig | None = SceneConfig.model_validate(source.data)
     except ValidationError as exc:
-        raise ConfigError(_explain(source, exc, SceneConfig, ())) from None
+        config = None
+        problems.append(_explain(source, exc, SceneConfig, ()))
+    raw_objects = source.data.get("objects")
+    objects = config.objects if config else [_valid_object(raw) for raw in (raw_objects if isinstance(raw_objects, list) else [])]
+    animation = config.animation if config else (_valid_animation(source.data.get("animation")) or Animation())
     generators = all_generators()
-    plans, problems = [], []
-    for i, obj in enumerate(config.objects):
+    plans = []
+    for i, obj in enumerate(objects):
+        if obj is None:
+            continue
         try:
-            plans.append(_plan_object(source, config, obj, i, generators))
+            plans.append(_plan_object(source, animation, obj, i, generators))
         except ConfigError as exc:
             problems.append(exc.message)
     if problems:
         raise ConfigError("\n".join(problems))
+    assert config is not None
     return Scene(source, config, tuple(plans))
 
 
-def _plan_object(source: Source, config: SceneConfig, obj: SceneObject, i: int, generators: dict[str, GeneratorSpec]) -> ObjectPlan:
+def _valid_object(raw: Any) -> SceneObject | None:
+    try:
+        return SceneObject.model_validate(raw)
+    except ValidationError:
+        return None  # already reported by the scene's validation
+
+
+def _valid_animation(raw: Any) -> Animation | None:
+    try:
+        return Animation.model_validate(raw) if raw is not None else None
+    except ValidationError:
+        return None
+
+
+def _plan_object(source: Source, animation: Animation, obj: SceneObject, i: int, generators: dict[str, GeneratorSpec]) -> ObjectPlan:
     loc: Location = ("objects", i)
     spec = generators.get(obj.generator)
     if spec is None:
@@ -302,9 +324,9 @@ def _plan_object(source: Source, config: SceneConfig, obj: SceneObject, i: int, 
     values.update(obj.params)
     if spec.animated:
         fields = spec.params.model_fields
-        frames = config.animation.frame_count
+        frames = animation.frame_count
         if "fps" in fields and "fps" not in obj.params and "animation" in source.data:
-            values["fps"] = config.animation.fps
+            values["fps"] = animation.fps
         if "frames" in fields and "frames" not in obj.params and frames is not None:
             values["frames"] = frames
     try:
@@ -350,21 +372,29 @@ def _unwrap(tp: Any) -> Any:
     return tp
 
 
-def _step(tp: Any, part: Any) -> Any:
+def _union_members(tp: Any) -> list[Any]:
     tp = _unwrap(tp)
-    origin = typing.get_origin(tp)
-    if origin in (Union, types.UnionType):
-        for member in typing.get_args(tp):
-            member = _unwrap(member)
+    if typing.get_origin(tp) in (Union, types.UnionType):
+        return [m for arg in typing.get_args(tp) for m in _union_members(arg)]
+    return [tp]
+
+
+def _step(tp: Any, part: Any) -> Any:
+    """The type found one key (or index, or union tag) below ``tp``."""
+    members = _union_members(tp)
+    if len(members) > 1:
+        for member in members:
             if isinstance(member, type) and issubclass(member, BaseModel):
                 tag = member.model_fields.get("type")
                 if tag is not None and part in typing.get_args(tag.annotation):
                     return member
-                if part in member.model_fields:
-                    return member.model_fields[part].annotation
-            elif typing.get_origin(member) in (list, dict) and isinstance(part, (int, str)):
-                return _step(member, part)
+        for member in members:
+            found = _step(member, part) if member is not type(None) else None
+            if found is not None:
+                return found
         return None
+    tp = members[0]
+    origin = typing.get_origin(tp)
     if origin is list:
         return typing.get_args(tp)[0]
     if origin is dict:
@@ -384,7 +414,7 @@ def _explain(source: Source, exc: ValidationError, model: Any, prefix: Location)
     for err in exc.errors(include_url=False):
         raw_loc = tuple(err["loc"])
         # Discriminated unions add the tag ('lights', 0, 'sky', 'elevation'): drop it for the user.
-        user_loc = tuple(p for i, p in enumerate(raw_loc) if not (isinstance(p, str) and _TAG_LOC.match(p) and i > 0 and isinstance(raw_loc[i - 1], int)))
+        user_loc = tuple(p for i, p in enumerate(raw_loc) if not (isinstance(p, str) and _TAG_LOC.match(p) and i < len(raw_loc) - 1))
         full = prefix + user_loc
         kind, msg = err["type"], err["msg"]
         if kind == "extra_forbidden":

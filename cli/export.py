@@ -14,7 +14,7 @@ import numpy as np
 from natsim.generators.geometry import Curves, Instances, Mesh, Points, Stage, merge_instances
 
 from . import config as C
-from .assemble import ground_shape, light_dicts, sensor_dict
+from .assemble import ground_shape, light_dicts, sensor_dict, write_curve_file
 from .framing import default_lights, frame, ground_height
 from .job import iterate_scene, output_dir, scene_bbox
 from .materials import GROUND, bsdf_dict, emitter_dict
@@ -82,17 +82,6 @@ def write_ply(path: Path, vertices: np.ndarray, faces: np.ndarray, normals: np.n
             handle.write(face.tobytes())
 
 
-def write_curve_file(path: Path, control: np.ndarray, segments: np.ndarray) -> None:
-    """Mitsuba's curve text format: ``x y z radius`` per line, a blank line between curves."""
-    breaks = np.flatnonzero(np.diff(segments) != 1) + 1
-    lines = []
-    for run in np.split(segments, breaks):
-        points = control[run[0] : run[-1] + 2]
-        lines.append("\n".join(" ".join(f"{x:.7g}" for x in p) for p in points))
-    with atomic_path(path) as tmp:
-        tmp.write_text("\n\n".join(lines) + "\n")
-
-
 def export_scene(scene: C.Scene, fmt: str, out: Path, stages: str | None) -> list[Path]:
     run = SceneRun(scene)
     folder = output_dir(out, scene.config.scene) / "export"
@@ -150,6 +139,7 @@ def _export_xml(scene: C.Scene, run: SceneRun, folder: Path, selected: list[int]
                 write_ply(folder / relative, shape.positions, shape.indices, shape.normals, shape.uvs, shape.attributes.get("vertex_color"))
                 entry: dict[str, Any] = {"type": "ply", "filename": relative}
             else:
+                (folder / relative).parent.mkdir(parents=True, exist_ok=True)
                 write_curve_file(folder / relative, shape.positions, shape.indices)
                 entry = {"type": "linearcurve", "filename": relative}
             bsdf = bsdf_dict(shape.material, "vertex_color" in shape.attributes)

@@ -65,7 +65,7 @@ class Renderer:
     """Renders stages of one scene: the first builds it, later ones swap buffers in place.
 
     A stage whose set of shapes or materials differs from the built scene rebuilds it
-    (counted in ``rebuilds``).
+    (counted in ``rebuilds``), and so does any change of buffer size in scalar variants.
     """
 
     view: View
@@ -83,6 +83,10 @@ class Renderer:
 
         start = time.perf_counter()
         signature = {key: shape.signature for key, shape in shapes.items()}
+        if mi.variant().startswith("scalar"):
+            # Scalar SceneParameters cannot take buffers of another size; it compiles no
+            # kernels either, so a rebuild costs no more than the update would.
+            signature = {key: sig + (len(shapes[key].positions), len(shapes[key].indices)) for key, sig in signature.items()}
         if self.scene is None or signature != self.signature:
             self.scene = build_scene(shapes, self.view, self.settings, self.lights, self.base_dir)
             self.params = mi.traverse(self.scene)

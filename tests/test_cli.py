@@ -1,0 +1,192 @@
+"""The natsim commands as a user drives them: outputs, JSON interface, and bad-input errors."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from natsim.cli.main import cli
+
+from .conftest import write_config
+
+KOCH = """\
+scene: koch-cli
+seed: 3
+render: {width: 48, height: 40, spp: 4}
+objects:
+  - name: flake
+    generator: koch
+    params: {iterations: 3}
+    material: {type: diffuse, color: [0.8, 0.9, 1.0]}
+"""
+
+
+def run(*args: str):
+    return CliRunner().invoke(cli, [str(a) for a in args], catch_exceptions=False)
+
+
+@pytest.fixture
+def koch(tmp_path: Path) -> Path:
+    return write_config(tmp_path, KOCH)
+
+
+def test_render_writes_every_stage_manifest_and_contact_sheet(koch: Path, tmp_path: Path) -> None:
+    result = run("render", koch, "--out", tmp_path / "out", "--quiet")
+    assert result.exit_code == 0, result.output
+    folder = tmp_path / "out" / "koch-cli"
+    for k in range(4):
+        assert (folder / f"stage_{k:04d}.exr").stat().st_size > 0
+        assert (folder / f"stage_{k:04d}.png").stat().st_size > 0
+    assert (folder / "contact_sheet.png").is_file()
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert manifest["seed"] == 3 and manifest["stages_selected"] == [0, 1, 2, 3]
+    assert set(manifest["versions"]) >= {"natsim", "mitsuba", "drjit"}
+    assert manifest["scene_builds"] == {"koch-cli": 1}, "later stages must update the scene in place"
+    assert manifest["objects"][0]["dimension"] == pytest.approx(np.log(4) / np.log(3))
+    record = manifest["stages"][2]
+    assert record["files"]["stage_0002.png"] == __import__("hashlib").sha256((folder / "stage_0002.png").read_bytes()).hexdigest()
+    assert not [p for p in folder.iterdir() if p.name.startswith(".")], "no temporary files left behind"
+
+
+def test_same_seed_renders_bit_identical_pixels(koch: Path, tmp_path: Path) -> None:
+    import mitsuba as mi
+
+    images = []
+    for name in ("a", "b"):
+        assert run("render", koch, "--out", tmp_path / name, "--stages", "last", "--quiet").exit_code == 0
+        images.append(np.array(mi.Bitmap(str(tmp_path / name / "koch-cli" / "stage_0003.exr"))))
+    assert np.array_equal(images[0], images[1])
+
+
+def test_each_renders_objects_alone_and_resume_skips_complete_stages(tmp_path: Path) -> None:
+    config = write_config(tmp_path, KOCH + "  - name: tri\n    generator: sierpinski\n    params: {iterations: 2}\n    transform: {translate: [3, 0, 0]}\n")
+    out = tmp_path / "out"
+    assert run("render", config, "--out", out, "--each", "--stages", "0,2", "--quiet").exit_code == 0
+    for sub in ("", "flake", "tri"):
+        assert (out / "koch-cli" / sub / "stage_0002.png").is_file()
+    before = (out / "koch-cli" / "stage_0000.png").stat().st_mtime_ns
+    assert run("render", config, "--out", out, "--stages", "0,2", "--resume", "--quiet").exit_code == 0
+    manifest = json.loads((out / "koch-cli" / "manifest.json").read_text())
+    assert all(r.get("skipped") for r in manifest["stages"])
+    assert (out / "koch-cli" / "stage_0000.png").stat().st_mtime_ns == before
+
+
+def test_shard_renders_its_share(koch: Path, tmp_path: Path) -> None:
+    assert run("render", koch, "--out", tmp_path, "--shard", "2/2", "--quiet").exit_code == 0
+    names = sorted(p.name for p in (tmp_path / "koch-cli").glob("stage_*.png"))
+    assert names == ["stage_0001.png", "stage_0003.png"]
+
+
+def test_inspect_json_reports_koch_segment_counts(koch: Path) -> None:
+    result = run("inspect", koch, "--json")
+    assert result.exit_code == 0
+    doc = json.loads(result.output)
+    stages = doc["objects"][0]["stages"]
+    assert [s["index"] for s in stages] == [0, 1, 2, 3]
+    assert [s["segments"] for s in stages] == [3 * 4**n for n in range(4)]
+    for s in stages:
+        assert set(s) >= {"vertices", "faces", "segments", "points", "bbox"}
+        assert len(s["bbox"]) == 2 and len(s["bbox"][0]) == 3
+
+
+def test_validate_and_presets(koch: Path) -> None:
+    result = run("validate", koch)
+    assert result.exit_code == 0 and "ok" in result.output
+    listing = run("presets").output
+    assert "koch" in listing and "fern" in listing
+
+
+def test_export_ply_loads_in_trimesh_and_xml_renders_in_mitsuba(koch: Path, tmp_path: Path) -> None:
+    import mitsuba as mi
+    import trimesh
+
+    assert run("export", koch, "--format", "ply", "--out", tmp_path, "--stages", "1").exit_code == 0
+    mesh = trimesh.load(tmp_path / "koch-cli" / "export" / "flake" / "stage_0001.ply")
+    assert len(mesh.faces) > 0
+    assert run("export", koch, "--format", "xml", "--out", tmp_path, "--stages", "1").exit_code == 0
+    xml = tmp_path / "koch-cli" / "export" / "stage_0001.xml"
+    scene = mi.load_file(str(xml))
+    image = np.array(mi.render(scene, spp=4))
+    assert image.shape == (40, 48, 3) and image.mean() > 0
+
+
+# ---------------------------------------------------------------------------- bad input
+
+
+def bad(tmp_path: Path, text: str, *extra: str):
+    config = write_config(tmp_path, text, "bad.yaml")
+    result = run("render", config, "--out", tmp_path / "out", "--quiet", *extra)
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
+    return result.output
+
+
+def test_unknown_key_names_file_line_and_suggests(tmp_path: Path) -> None:
+    text = KOCH.replace("params: {iterations: 3}", "params: {iteratons: 3}")
+    message = bad(tmp_path, text)
+    assert "bad.yaml:7" in message and "objects[0].params.iteratons" in message and "Did you mean 'iterations'" in message
+
+
+def test_wrong_type_and_impossible_values(tmp_path: Path) -> None:
+    message = bad(tmp_path, KOCH.replace("spp: 4", "spp: many").replace("iterations: 3", "iterations: -2"))
+    assert "bad.yaml:3: render.spp" in message
+    assert "objects[0].params.iterations" in message
+
+
+def test_unknown_generator_suggests(tmp_path: Path) -> None:
+    assert "Did you mean 'koch'" in bad(tmp_path, KOCH.replace("generator: koch", "generator: kotch"))
+
+
+def test_absurd_iterations_are_refused_with_an_estimate(tmp_path: Path) -> None:
+    message = bad(tmp_path, KOCH.replace("iterations: 3", "iterations: 30"))
+    assert "objects[0].params.iterations" in message and "MiB" in message
+
+
+def test_invalid_yaml_and_missing_file(tmp_path: Path) -> None:
+    assert "invalid YAML" in bad(tmp_path, "scene: x\nobjects: [\n")
+    result = run("render", tmp_path / "missing.yaml")
+    assert result.exit_code == 2 and "no such config file" in result.output
+
+
+def test_stage_out_of_range(tmp_path: Path) -> None:
+    assert "out of range" in bad(tmp_path, KOCH, "--stages", "0,9")
+
+
+def test_scene_name_cannot_escape_the_output_folder(tmp_path: Path) -> None:
+    message = bad(tmp_path, KOCH.replace("scene: koch-cli", "scene: ../../escaped"))
+    assert "bad.yaml:1: scene" in message
+    assert not (tmp_path / "escaped").exists()
+
+
+def test_unwritable_output_folder(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    config = write_config(tmp_path, KOCH)
+    result = run("render", config, "--out", blocker, "--quiet")
+    assert result.exit_code == 2 and "--out" in result.output
+
+
+def test_a_failed_run_leaves_finished_outputs_intact(koch: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    assert run("render", koch, "--out", out, "--quiet").exit_code == 0
+    before = {p.name: p.read_bytes() for p in (out / "koch-cli").glob("stage_*")}
+    koch.write_text(KOCH.replace("iterations: 3", "iterations: 30"))
+    assert run("render", koch, "--out", out, "--quiet").exit_code == 2
+    assert {p.name: p.read_bytes() for p in (out / "koch-cli").glob("stage_*")} == before
+
+
+def test_unusable_llvm_falls_back_to_scalar_with_one_warning(koch: Path, tmp_path: Path) -> None:
+    fake = tmp_path / "libLLVM-15.so.1"
+    fake.write_bytes(b"")
+    env = dict(os.environ, DRJIT_LIBLLVM_PATH=str(fake))
+    natsim = Path(sys.executable).with_name("natsim")
+    done = subprocess.run([str(natsim), "render", str(koch), "--out", str(tmp_path / "o"), "--stages", "0", "--quiet"], env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.count("warning:") == 1 and "libllvm19" in done.stderr
+    assert json.loads((tmp_path / "o" / "koch-cli" / "manifest.json").read_text())["variant"] == "scalar_rgb"
