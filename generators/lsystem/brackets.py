@@ -1,0 +1,102 @@
+"""Bracket structure of a turtle string, vectorized: depth, enclosing branch, and path sums.
+
+The turtle state at a symbol depends only on the symbols on its *path* (those
+before it that are not inside a branch already closed). Sums along paths are
+computed in O(n) as ``cumsum(v) - cumsum(v attributed to the pop that closes
+its branch)``: once a branch is closed, everything in it drops out.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _small(a: np.ndarray) -> np.ndarray:
+    """Narrow non-negative ints so numpy's stable sort is a radix sort."""
+    return a.astype(np.uint16) if len(a) == 0 or a.max() < 2**16 else a
+
+
+@dataclass(frozen=True)
+class Brackets:
+    """For every position: bracket depth after it, its innermost enclosing push, and the pop closing it.
+
+    ``enclosing[i]`` is -1 and ``closing[i]`` is n for positions outside every branch.
+    ``pops_upto[i]`` counts pops at positions <= i; ``pop_rank`` numbers the pops.
+    """
+
+    n: int
+    depth: np.ndarray
+    enclosing: np.ndarray
+    closing: np.ndarray
+    pop_positions: np.ndarray
+
+    @classmethod
+    def build(cls, is_push: np.ndarray, is_pop: np.ndarray) -> "Brackets":
+        n = len(is_push)
+        depth = np.cumsum(is_push.astype(np.int32) - is_pop.astype(np.int32), dtype=np.int32)
+        brackets = np.flatnonzero(is_push | is_pop)
+        level = depth[brackets] + is_pop[brackets]  # a push and its pop share a level
+        order = np.argsort(_small(level), kind="stable")
+        by_level = brackets[order]
+        pushes, pops = by_level[0::2], by_level[1::2]  # balanced: push, pop alternate within a level
+        push_level = depth[pushes]
+        # the parent branch of each push: the last push one level up, before it
+        parent = np.full(len(pushes), -1, dtype=np.int64)
+        bounds = np.searchsorted(push_level, np.arange(push_level.max() + 2 if len(pushes) else 1))
+        for d in range(2, len(bounds) - 1):
+            here, up = slice(bounds[d], bounds[d + 1]), slice(bounds[d - 1], bounds[d])
+            parent[here] = pushes[up][np.searchsorted(pushes[up], pushes[here]) - 1]
+        match_pop = np.full(n + 1, n, dtype=np.int64)
+        match_pop[pushes] = pops
+        seen = np.full(n, -1, dtype=np.int64)  # what a position after each bracket is enclosed by
+        seen[pushes] = pushes
+        seen[pops] = parent
+        last = np.maximum.accumulate(np.where(is_push | is_pop, np.arange(n), -1)) if n else np.zeros(0, np.int64)
+        enclosing = np.where(last >= 0, seen[np.maximum(last, 0)], -1)
+        closing = match_pop[enclosing]  # enclosing == -1 -> match_pop[-1] == n
+        return cls(n, depth, enclosing, closing, np.flatnonzero(is_pop))
+
+    def path_sum(self, positions: np.ndarray, values: np.ndarray, queries: np.ndarray) -> np.ndarray:
+        """Sum of ``values`` (given at sorted ``positions``) over the path of each sorted query position."""
+        values = np.asarray(values, dtype=np.float64)
+        shape = (len(queries),) + values.shape[1:]
+        if len(positions) == 0 or len(queries) == 0:
+            return np.zeros(shape)
+        total = np.cumsum(values, axis=0)
+        upto = np.searchsorted(positions, queries, side="right") - 1
+        out = np.where((upto >= 0).reshape((-1,) + (1,) * (values.ndim - 1)), total[np.maximum(upto, 0)], 0.0)
+        npops = len(self.pop_positions)
+        if npops:
+            rank = np.searchsorted(self.pop_positions, self.closing[positions])  # npops when never closed
+            flat = values.reshape(len(values), -1)
+            closed = np.stack([np.bincount(rank, weights=flat[:, k], minlength=npops + 1)[:npops]
+                               for k in range(flat.shape[1])], axis=1)
+            closed = np.cumsum(closed, axis=0)
+            pops_upto = np.searchsorted(self.pop_positions, queries, side="right") - 1
+            sub = np.where((pops_upto >= 0)[:, None], closed[np.maximum(pops_upto, 0)], 0.0)
+            out = out - sub.reshape(shape)
+        return out
+
+    def path_count(self, positions: np.ndarray, queries: np.ndarray) -> np.ndarray:
+        """How many of ``positions`` lie on the path of each query (exact integers)."""
+        return np.rint(self.path_sum(positions, np.ones(len(positions)), queries)).astype(np.int64)
+
+
+def last_on_path(counts_marked: np.ndarray, marked: np.ndarray, counts_query: np.ndarray, queries: np.ndarray) -> np.ndarray:
+    """Index into ``marked`` of the nearest marked ancestor-or-self of each query (-1 if none).
+
+    With ``c`` = number of marked positions on a path, the nearest marked ancestor of
+    query i is the last marked position <= i whose own count is c[i]: marked
+    positions after it with the same count would have to be inside a closed branch
+    that started after it, and so have a larger count.
+    """
+    n = int(max(marked.max(initial=0), queries.max(initial=0))) + 1
+    order = np.argsort(counts_marked, kind="stable")
+    keys = counts_marked[order].astype(np.int64) * n + marked[order]
+    j = np.searchsorted(keys, counts_query.astype(np.int64) * n + queries, side="right") - 1
+    jc = np.maximum(j, 0)
+    ok = (j >= 0) & (counts_query > 0)
+    if len(keys):
+        ok &= keys[jc] // n == counts_query
+    return np.where(ok, order[jc] if len(order) else 0, -1)

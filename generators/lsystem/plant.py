@@ -1,0 +1,156 @@
+"""From L-system strings to stage geometry: stems (curves), leaves, flowers and polygons."""
+from __future__ import annotations
+
+from typing import Iterator
+
+import numpy as np
+
+from ..errors import BudgetError, ParamError
+from ..geometry import Curves, Instances, Mesh, Part, Stage, merge_instances, merge_meshes
+from ..registry import Context
+from .grammar import LSystem, Word
+from .organs import organ_mesh
+from .params import LSystemParams
+from .turtle import OP, TurtleResult, TurtleSettings, interpret
+
+BYTES_PER_SYMBOL = 200  # peak working memory of the turtle per symbol (measured in bench/bench_lsystem.py)
+BYTES_PER_SEGMENT = 40
+
+
+def build_lsystem(p: LSystemParams) -> LSystem:
+    """The grammar of ``p`` with its bracket and cut symbols taken from the interpretation."""
+    table = p.interpretation()
+    push = "".join(c for c, a in table.items() if "push" in a)
+    pop = "".join(c for c, a in table.items() if "pop" in a)
+    cut = "".join(c for c, a in table.items() if "cut" in a)
+    for c, actions in table.items():
+        if "push" in actions and "pop" in actions:
+            raise ParamError(f"symbols.{c}", f"'{c}' cannot both push and pop")
+    return LSystem(p.axiom, p.rules, parametric=p.is_parametric(), constants=p.constants,
+                   push=push, pop=pop, cut=cut, ignore=p.ignore)
+
+
+class OpTable:
+    """Per-symbol op sequences, flattened so a whole word expands to ops by one gather."""
+
+    def __init__(self, lsystem: LSystem, p: LSystemParams) -> None:
+        table = p.interpretation()
+        seqs = [[OP[a] for a in table.get(s, ()) if a != "none"] for s in lsystem.alphabet]
+        self.length = np.array([len(q) for q in seqs], dtype=np.int64)
+        self.start = np.concatenate([[0], np.cumsum(self.length)[:-1]]).astype(np.int64)
+        self.flat = np.array([o for q in seqs for o in q], dtype=np.uint8)
+
+    def expand(self, word: Word) -> tuple[np.ndarray, np.ndarray]:
+        """Ops of a word, each with the first argument of its module (NaN without one)."""
+        lengths = self.length[word.ids]
+        ends = np.cumsum(lengths)
+        total = int(ends[-1]) if len(ends) else 0
+        index = np.repeat(self.start[word.ids] - (ends - lengths), lengths) + np.arange(total)
+        ops = self.flat[index]
+        if word.args is None:
+            return ops, np.full(total, np.nan)
+        first = np.array([a[0] if a else np.nan for a in word.args], dtype=np.float64)
+        return ops, np.repeat(first, lengths)
+
+
+def settings_of(p: LSystemParams) -> TurtleSettings:
+    return TurtleSettings(p.angle, p.step, p.length_factor, p.width, p.width_factor, p.width_decrement,
+                          p.width_scale, p.taper, tuple(p.tropism), p.susceptibility)
+
+
+def stages(p: LSystemParams, rng: np.random.Generator, ctx: Context) -> Iterator[Stage]:
+    """Stage k: generation k of the L-system, drawn by the turtle."""
+    lsystem = build_lsystem(p)
+    table = OpTable(lsystem, p)
+    leaf = organ_mesh(p.leaf_shape, "leaf_shape", ctx.path)
+    flower = organ_mesh(p.flower_shape, "flower_shape", ctx.path)
+    word = lsystem.axiom_word()
+    for k in range(p.iterations + 1):
+        if k > 0:
+            word = lsystem.derive(word, rng, p.max_symbols, ctx.max_bytes, BYTES_PER_SYMBOL)
+        ops, args = table.expand(word)
+        result = interpret(ops, args, settings_of(p))
+        yield build_stage(k, word, lsystem, result, p, leaf, flower, rng, ctx)
+
+
+def _organ_frames(frames: np.ndarray, roll_degrees: float) -> np.ndarray:
+    """Roll each organ's frame about H by successive multiples of ``roll_degrees`` (phyllotaxis)."""
+    a = np.radians(roll_degrees) * np.arange(len(frames))
+    c, s = np.cos(a)[:, None], np.sin(a)[:, None]
+    out = frames.copy()
+    out[:, :, 1] = frames[:, :, 1] * c + frames[:, :, 2] * s
+    out[:, :, 2] = frames[:, :, 2] * c - frames[:, :, 1] * s
+    return out
+
+
+def _place(mesh: Mesh, positions: np.ndarray, frames: np.ndarray, sizes: np.ndarray, scale: float) -> Mesh:
+    t = np.zeros((len(positions), 4, 4))
+    t[:, :3, :3] = frames * (sizes * scale)[:, None, None]
+    t[:, :3, 3] = positions
+    t[:, 3, 3] = 1.0
+    return merge_instances(Instances(mesh, t))
+
+
+def _polygon_mesh(vertices: np.ndarray, faces: np.ndarray) -> Mesh:
+    """The polygons' own vertices only, with smooth normals."""
+    used, inverse = np.unique(faces, return_inverse=True)
+    return Mesh(vertices[used], inverse.reshape(-1, 3)).with_smooth_normals()
+
+
+def build_stage(k: int, word: Word, lsystem: LSystem, r: TurtleResult, p: LSystemParams,
+                leaf: Mesh, flower: Mesh, rng: np.random.Generator, ctx: Context) -> Stage:
+    """Geometry and inspect figures of one generation."""
+    leaf_p, leaf_f, leaf_s = [r.leaf_positions], [r.leaf_frames], [r.leaf_sizes]
+    flower_p, flower_f, flower_s = [r.flower_positions], [r.flower_frames], [r.flower_sizes]
+    if p.tips != "none" and len(r.tip_positions):
+        to_flower = rng.random(len(r.tip_positions)) < (p.flower_fraction if p.tips == "leaf" else 1.0)
+        for keep, (pp, ff, ss) in ((~to_flower, (leaf_p, leaf_f, leaf_s)), (to_flower, (flower_p, flower_f, flower_s))):
+            pp.append(r.tip_positions[keep])
+            ff.append(r.tip_frames[keep])
+            ss.append(r.tip_sizes[keep])
+    leaf_pos, flower_pos = np.concatenate(leaf_p), np.concatenate(flower_p)
+    estimate = (len(r.starts) * BYTES_PER_SEGMENT + len(leaf_pos) * leaf.nbytes + len(flower_pos) * flower.nbytes
+                + r.polygon_vertices.size * 4 + r.polygon_faces.size * 4)
+    if estimate > ctx.max_bytes:
+        raise BudgetError("iterations", f"generation {k} would take about {estimate / 2**20:,.0f} MiB of geometry "
+                                        f"({len(r.starts):,} segments, {len(leaf_pos):,} leaves, {len(flower_pos):,} "
+                                        f"flowers), over the budget of {ctx.max_bytes / 2**20:,.0f} MiB")
+    points = np.concatenate([r.starts, r.ends, r.polygon_vertices, leaf_pos, flower_pos])
+    scale, shift = 1.0, np.zeros(3)
+    if p.size is not None and len(points):
+        low, high = points.min(axis=0), points.max(axis=0)
+        scale = p.size / max(float((high - low).max()), 1e-12)
+        shift = -0.5 * (low + high) * scale if r.planar else -np.array([0.5 * (low[0] + high[0]), low[1], 0.5 * (low[2] + high[2])]) * scale
+    parts: list[Part] = []
+    if len(r.starts):
+        r0 = np.full(len(r.starts), p.line_width) if p.line_width else r.r_start * scale
+        r1 = np.full(len(r.starts), p.line_width) if p.line_width else r.r_end * scale
+        parts.append(Part("stems", Curves.from_segments(r.starts * scale + shift, r.ends * scale + shift, r0, r1), "stem"))
+    leaves = []
+    if len(leaf_pos):
+        frames = _organ_frames(np.concatenate(leaf_f), p.leaf_roll)
+        leaves.append(_place(leaf, leaf_pos * scale + shift, frames, np.concatenate(leaf_s) * p.leaf_size, scale))
+    flowers = []
+    if len(flower_pos):
+        frames = _organ_frames(np.concatenate(flower_f), p.leaf_roll)
+        flowers.append(_place(flower, flower_pos * scale + shift, frames, np.concatenate(flower_s) * p.flower_size, scale))
+    for faces, into in ((r.polygon_faces, leaves), (r.polygon_flower_faces, flowers)):
+        if len(faces):
+            into.append(_polygon_mesh(r.polygon_vertices * scale + shift, faces))
+    if leaves:
+        parts.append(Part("leaves", merge_meshes(leaves) if len(leaves) > 1 else leaves[0], "leaf"))
+    if flowers:
+        parts.append(Part("flowers", merge_meshes(flowers) if len(flowers) > 1 else flowers[0], "flower"))
+    counts = np.bincount(word.ids, minlength=len(lsystem.alphabet))
+    info = {
+        "length": len(word),
+        "counts": {s: int(c) for s, c in zip(lsystem.alphabet, counts) if c},
+        "segments": int(len(r.starts)),
+        "leaves": int(len(leaf_pos)),
+        "flowers": int(len(flower_pos)),
+        "polygons": int(r.polygons),
+        "depth": int(r.max_depth),
+    }
+    if len(word) <= 200:
+        info["string"] = lsystem.to_text(word)
+    return Stage(k, tuple(parts), info, planar=r.planar)
