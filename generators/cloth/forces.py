@@ -1,0 +1,63 @@
+"""Forces on cloth particles: spring-dampers (lecture), per-triangle drag and lift in a wind field."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def scatter_pairs(a: np.ndarray, b: np.ndarray, force: np.ndarray, count: int) -> np.ndarray:
+    """Per-vertex sum of +force at a and -force at b, by bincount (fixed order, deterministic)."""
+    index = np.concatenate([a, b])
+    return np.stack([np.bincount(index, weights=np.concatenate([force[:, c], -force[:, c]]), minlength=count)
+                     for c in range(3)], axis=1)
+
+
+def spring_forces(x: np.ndarray, v: np.ndarray, a: np.ndarray, b: np.ndarray, rest: np.ndarray,
+                  k: np.ndarray, kd: np.ndarray) -> np.ndarray:
+    """Hooke springs with damping along the spring on relative velocity only (free fall is not slowed)."""
+    d = x[b] - x[a]
+    length = np.linalg.norm(d, axis=1)
+    u = d / np.maximum(length, 1e-12)[:, None]
+    closing = np.sum((v[b] - v[a]) * u, axis=1)
+    magnitude = k * (length - rest) + kd * closing
+    return scatter_pairs(a, b, magnitude[:, None] * u, len(x))
+
+
+def spring_energy(x: np.ndarray, a: np.ndarray, b: np.ndarray, rest: np.ndarray, k: np.ndarray) -> float:
+    """Elastic energy stored in the springs (J)."""
+    length = np.linalg.norm(x[b] - x[a], axis=1)
+    return float(0.5 * np.sum(k * (length - rest) ** 2))
+
+
+def wind_at(t: float, x: np.ndarray, wind: np.ndarray, gust: float, frequency: float) -> np.ndarray:
+    """The wind field: a steady wind modulated by gusts travelling downwind (no hidden state)."""
+    speed = np.linalg.norm(wind)
+    if speed == 0.0 or gust == 0.0:
+        return np.broadcast_to(wind, x.shape)
+    along = x @ (wind / speed)
+    phase = 2.0 * np.pi * frequency * (t - along / speed)
+    return wind[None, :] * (1.0 + gust * np.sin(phase))[:, None]
+
+
+def aero_forces(x: np.ndarray, v: np.ndarray, faces: np.ndarray, wind: np.ndarray,
+                density: float, drag: float, lift: float) -> np.ndarray:
+    """Drag and lift on each triangle from its velocity relative to the wind at its centroid.
+
+    Drag -1/2 rho C_d A |u| (u.n) n pushes along the normal; lift 1/2 rho C_l A |u|^2 cos(t)
+    acts across the flow in the plane of u and n (Keckeisen et al. 2004). A third goes to each corner.
+    """
+    p0, p1, p2 = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
+    cross = np.cross(p1 - p0, p2 - p0)
+    double_area = np.linalg.norm(cross, axis=1)
+    n = cross / np.maximum(double_area, 1e-20)[:, None]
+    area = 0.5 * double_area
+    u = (v[faces[:, 0]] + v[faces[:, 1]] + v[faces[:, 2]]) / 3.0 - wind
+    speed = np.linalg.norm(u, axis=1)
+    un = np.sum(u * n, axis=1)
+    force = -0.5 * density * drag * (area * speed * un)[:, None] * n
+    across = np.cross(np.cross(n, u), u)
+    across_len = np.linalg.norm(across, axis=1)
+    cos_t = un / np.maximum(speed, 1e-20)
+    force += (0.5 * density * lift * area * speed ** 2 * cos_t / np.maximum(across_len, 1e-20))[:, None] * across * (across_len > 1e-20)[:, None]
+    third = np.repeat(force / 3.0, 3, axis=0)
+    flat = faces.ravel()
+    return np.stack([np.bincount(flat, weights=third[:, c], minlength=len(x)) for c in range(3)], axis=1)
