@@ -272,12 +272,19 @@ LEAF_FACES = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 5]])
 LEAF_GREEN = np.array([0.16, 0.42, 0.09])
 
 
-def _tree_bytes(p: TreeParams) -> int:
-    b = len(p.angles) + (1 if p.add_probability > 0 else 0)
+LEAF_BYTES = len(LEAF_OUTLINE) * 36 + len(LEAF_FACES) * 12  # vertices, normals, colors; faces
+
+
+def _tree_bytes(branches: int, tips: int, leaves: int) -> int:
+    return branches * 36 + leaves * tips * LEAF_BYTES
+
+
+def _expected_tree_bytes(p: TreeParams) -> int:
+    """Geometry of the last stage for the mean branching factor k (1 - p_drop) + p_add."""
+    b = len(p.angles) * (1.0 - p.drop_probability) + p.add_probability
     branches = sum(b**j for j in range(p.iterations + 1))
     tips = b**p.iterations if p.drop_probability == 0 else branches
-    leaf = len(LEAF_OUTLINE) * 24 + len(LEAF_FACES) * 12
-    return branches * 36 + p.leaves * tips * leaf
+    return int(_tree_bytes(int(branches), int(tips), p.leaves))
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -357,7 +364,7 @@ def tree_stages(p: TreeParams, rng: np.random.Generator, ctx: Context) -> Iterat
     Leaves (on their own random stream, so turning them on keeps the branches)
     sit on every tip of the current stage, including branches that stopped growing.
     """
-    _check_budget(_tree_bytes(p), ctx, f"a tree of {p.iterations} iterations")
+    _check_budget(_expected_tree_bytes(p), ctx, f"a tree of {p.iterations} iterations")
     branch_rng, leaf_rng = rng.spawn(2)
     shrink = len(p.angles) ** (-1.0 / p.radius_exponent)  # visual taper of a branch towards its children
     generation = _Branches(
@@ -371,12 +378,14 @@ def tree_stages(p: TreeParams, rng: np.random.Generator, ctx: Context) -> Iterat
             generation, counts = _grow(p, generation, branch_rng)
             stopped.append(drawn[-1].take(counts == 0))
         drawn.append(generation)
+        tips = [generation, *stopped]
+        tip_count = sum(len(t) for t in tips)
+        branch_count = sum(len(g) for g in drawn)
+        _check_budget(_tree_bytes(branch_count, tip_count, p.leaves), ctx, f"tree iteration {k} ({branch_count:,} branches)")
         start = np.concatenate([g.start for g in drawn])
         end = np.concatenate([g.end for g in drawn])
         radius = np.concatenate([g.radius for g in drawn])
         parts = [Part("branches", Curves.from_segments(start, end, radius, radius * shrink), "stem")]
-        tips = [generation, *stopped]
-        tip_count = sum(len(t) for t in tips)
         if p.leaves:
             tip_arrays = _Branches(*(np.concatenate([getattr(t, f) for t in tips]) for f in ("start", "direction", "axis", "length", "radius")))
             parts.append(Part("leaves", _leaves(p, tip_arrays, leaf_rng), "leaf"))
