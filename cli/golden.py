@@ -16,10 +16,10 @@ from . import config as C
 from .outputs import read_png, write_png
 from .yamlsource import ConfigError
 
-MAX_MEAN_FLIP = 0.03
-MAX_P99_FLIP = 0.35
+MAX_MEAN_FLIP = 0.04
+MAX_P99_FLIP = 0.2
 PIXEL_TOLERANCE = 0.15  # a pixel "fails" when its FLIP error exceeds this...
-MAX_FAILING_FRACTION = 0.02  # ...and at most this fraction of pixels may fail
+MAX_FAILING_FRACTION = 0.01  # ...and at most this fraction of pixels may fail
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENES = ROOT / "scenes"
 GOLDEN = Path(__file__).resolve().parent / "golden"
 GOLDEN_WIDTH = 96
-GOLDEN_SPP = 64
+GOLDEN_SPP = 256
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
