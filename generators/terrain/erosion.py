@@ -28,9 +28,9 @@ class Erosion(Params):
     talus: float = Field(30.0, gt=0, lt=90, description="thermal: angle of repose in degrees")
     rate: float = Field(0.5, gt=0, le=0.5, description="thermal: fraction of the excess moved per step (Musgrave's c)")
     rain: float = Field(0.002, ge=0, description="hydraulic: water added per step, metres")
-    capacity: float = Field(1.0, gt=0, description="hydraulic: sediment carried per metre of water flux and unit slope (K_c)")
-    dissolve: float = Field(0.3, gt=0, le=1, description="hydraulic: fraction of the capacity deficit eroded per step (K_s)")
-    deposit: float = Field(0.3, gt=0, le=1, description="hydraulic: fraction of the capacity excess deposited per step (K_d)")
+    capacity: float = Field(0.05, gt=0, description="hydraulic: sediment carried per metre of water flux and unit slope (K_c)")
+    dissolve: float = Field(0.02, gt=0, le=1, description="hydraulic: fraction of the capacity deficit eroded per step (K_s)")
+    deposit: float = Field(0.1, gt=0, le=1, description="hydraulic: fraction of the capacity excess deposited per step (K_d)")
     evaporation: float = Field(0.02, ge=0, lt=1, description="hydraulic: fraction of the water evaporated per step (K_e)")
 
 
