@@ -31,7 +31,7 @@ WATERFALL = {
     "substeps": 4,
     "emitter": {"shape": "rectangle", "center": (0.0, 2.0, 0.0), "normal": (0.0, 1.0, 0.0), "size": (1.2, 0.06)},
     "emission": {"mean": 500, "var": 50},
-    "velocity": {"direction": "fixed", "axis": (0.0, 0.0, 1.0), "cone": 4, "speed": {"mean": 0.9, "var": 0.1}},
+    "velocity": {"direction": "fixed", "axis": (0.0, 0.0, 1.0), "cone": 6, "speed": {"mean": 1.3, "var": 0.25}},
     "lifetime": {"mean": 1.6, "var": 0.2},
     "size": {"mean": 0.018, "var": 0.006},
     "color": {"mean": (0.75, 0.88, 1.0), "var": (0.15, 0.1, 0.0)},
@@ -41,9 +41,9 @@ WATERFALL = {
     "stretch": 1.0,
     "role": "water",
     "drag": 0.1,
-    "turbulence": {"strength": 1.0, "scale": 0.3, "speed": 0.5},
-    "collisions": {"planes": [{"point": (0.0, 0.0, 0.0), "normal": (0.0, 1.0, 0.0), "restitution": 0.25,
-                               "friction": 0.4}]},
+    "turbulence": {"strength": 2.5, "scale": 0.25, "speed": 0.8},
+    "collisions": {"planes": [{"point": (0.0, 0.0, 0.0), "normal": (0.0, 1.0, 0.0), "restitution": 0.35,
+                               "friction": 0.3}]},
 }
 
 FOUNTAIN = {
