@@ -56,7 +56,8 @@ def compile_expression(source: str, known: set[str] | None = None) -> Compiled:
     try:
         tree = ast.parse(text, mode="eval")
     except SyntaxError as exc:
-        raise ExpressionError(f"syntax error in expression '{source.strip()}'", (exc.offset or 1) - 1) from None
+        offset = exc.offset - 1 if exc.offset else len(text)  # 0: the expression ended too early
+        raise ExpressionError(f"syntax error in expression '{source.strip()}'", offset) from None
     return _build(tree.body, source, known)
 
 

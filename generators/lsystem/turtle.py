@@ -89,6 +89,35 @@ def rotation_matrices(axis: np.ndarray, degrees: np.ndarray) -> np.ndarray:
     return r
 
 
+def local_quaternions(axis: np.ndarray, degrees: np.ndarray) -> np.ndarray:
+    """The rotations of :func:`rotation_matrices` as unit quaternions (4,k): R_U(a) = Rz(-a),
+    R_L(a) = Ry(-a), R_H(a) = Rx(a) in the turtle's (H, L, U) coordinates."""
+    half = np.radians(degrees) / 2
+    sign = np.where(axis == 2, 1.0, -1.0)
+    q = np.zeros((4, len(degrees)))
+    q[0] = np.cos(half)
+    q[np.array([3, 2, 1])[axis], np.arange(len(degrees))] = sign * np.sin(half)
+    return q
+
+
+def quaternion_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products of (4,k) quaternion stacks, component-wise (much faster than stacked matmul)."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return np.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw])
+
+
+def quaternion_matrices(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (k,3,3) of (4,k) quaternions (renormalized)."""
+    w, x, y, z = q / np.linalg.norm(q, axis=0)
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], 1)
+
+
 def _rotation_of(ops: np.ndarray, args: np.ndarray, angle: float) -> tuple[np.ndarray, np.ndarray]:
     """Axis code and signed angle of each rotation op (an op's argument overrides the default angle)."""
     amount = np.where(np.isnan(args), angle, args)
@@ -144,18 +173,18 @@ def _frames(ops: np.ndarray, args: np.ndarray, brackets: Brackets, s: TurtleSett
     count_q = brackets.path_count(events, queries)
     parent = last_on_path(count_ev, events, count_ev - 1, events)  # strict: one fewer event on the path
     axis, degrees = _rotation_of(ev_ops, ev_args, s.angle)
-    local = rotation_matrices(axis, degrees)
     state_dependent = np.isin(ev_ops, [OP["horizontal"], OP["stem"], OP["move"]])
     frames = np.empty((len(events), 3, 3))
     if not state_dependent.any():
-        acc, jump = local.copy(), parent.copy()
+        acc, jump = local_quaternions(axis, degrees), parent.copy()
         active = np.flatnonzero(jump >= 0)
         while len(active):  # pointer doubling: acc = product of rotations from root to each event
-            acc[active] = np.matmul(acc[jump[active]], acc[active])
+            acc[:, active] = quaternion_product(acc[:, jump[active]], acc[:, active])
             jump[active] = jump[jump[active]]
             active = active[jump[active] >= 0]
-        frames = np.matmul(INITIAL_FRAME, acc)
+        frames = np.matmul(INITIAL_FRAME, quaternion_matrices(acc))
     else:
+        local = rotation_matrices(axis, degrees)
         tropism = np.asarray(s.tropism, dtype=np.float64)
         order = np.argsort(count_ev, kind="stable")
         bounds = np.searchsorted(count_ev[order], np.arange(1, count_ev.max(initial=0) + 2))
