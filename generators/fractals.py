@@ -408,12 +408,13 @@ TREE_PRESETS = {
     "tree3d": {
         "iterations": 7,
         "planar": False,
-        "angles": [-34.0, 0.0, 34.0],
-        "scale": [0.62, 0.72, 0.62],
+        "angles": [-42.0, 8.0, 42.0],
+        "scale": [0.66, 0.74, 0.66],
         "angle_jitter": 8.0,
         "length_jitter": 0.15,
         "drop_probability": 0.1,
         "leaves": 4,
+        "leaf_size": 0.12,
     },
 }
 
