@@ -109,7 +109,7 @@ def bench_presets() -> list[tuple[str, int, float, int, float]]:
         elapsed = time.perf_counter() - t
         peak_bytes = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
-        frames = params.frames - int(round(params.preroll * params.fps))
+        frames = params.frames + int(round(params.preroll * params.fps))  # every simulated frame
         rows.append((name, frames, elapsed / frames * 1e3, peak_points, peak_bytes / 2**20))
     return rows
 
@@ -128,7 +128,7 @@ def main() -> None:
         print("  drjit LLVM: not usable here")
     else:
         print(f"  drjit LLVM (same step):       {drjit_ms:7.2f} ms  ratio numpy/drjit = {numpy_ms / drjit_ms:.2f}")
-    print("presets, 120 frames each (pre-roll frames included in the time, not the count):")
+    print("presets, 120 frames each plus their pre-roll (time per simulated frame):")
     print(f"  {'preset':13s} {'ms/frame':>9s} {'peak alive':>11s} {'peak MiB':>9s}")
     for name, _frames, ms, peak, mib in bench_presets():
         print(f"  {name:13s} {ms:9.2f} {peak:11,d} {mib:9.1f}")

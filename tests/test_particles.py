@@ -156,15 +156,18 @@ def test_attributes_spread_as_mean_plus_rand_times_var():
     assert points.opacity.mean() == pytest.approx(0.6, abs=0.01)
 
 
-def test_fire_glows_white_yellow_when_young_and_is_dark_smoke_when_old():
-    frame = run(frames=1, **PRESETS["fire"])[0]
-    parts = {p.role: p.geometry for p in frame.parts}
-    flames, smoke = parts["fire"], parts["smoke"]
-    assert flames.count > 0 and smoke.count > 0
-    hottest = flames.emission[np.argmax(flames.emission.sum(axis=1))]
-    assert hottest[0] > 2 and hottest[1] > 0.8 * hottest[0]  # white-yellow
-    assert smoke.emission.max() < 0.05 * flames.emission.max()
-    assert smoke.colors.mean() < 0.2
+def test_fire_glows_white_yellow_when_young_then_orange_then_dark_smoke():
+    # One generation of fire particles (same age), followed through its 0.9 s life at 10 fps.
+    fire = dict(PRESETS["fire"], preroll=0, frames=9, fps=10, subframe_birth=False,
+                emission={"mean": 0, "var": 0, "initial": 200}, lifetime={"mean": 0.9, "var": 0})
+    frames = run(**fire)
+    young = frames[0].parts[0].geometry.colors.mean(axis=0)
+    assert frames[0].parts[0].role == "fire" and young[1] > 0.85 * young[0] and young[2] > 0.5  # white-yellow
+    middle = frames[4].parts[0].geometry  # age 0.4 s = 44 % of life
+    assert middle.emission.mean() > 0.5 and middle.colors[:, 1].mean() < 0.5 * middle.colors[:, 0].mean()  # orange
+    old = {p.role: p.geometry for p in frames[8].parts}  # 89 % of life: past smoke_after
+    assert old["fire"].count == 0 and old["smoke"].count == 200
+    assert old["smoke"].colors.max() < 0.15 and old["smoke"].emission.max() == 0
 
 
 def test_ellipsoids_are_stretched_along_velocity_and_streaks_span_the_frame():
