@@ -181,8 +181,8 @@ def presets() -> None:
         click.echo(f"{family}:")
         for spec in specs:
             click.echo(f"  {spec.name:<20} {spec.summary}")
-            for name in spec.presets:
-                click.echo(f"      preset: {name}")
+            if spec.presets:
+                click.echo(click.wrap_text(", ".join(spec.presets), width=100, initial_indent="      presets: ", subsequent_indent=" " * 15))
 
 
 @cli.command()

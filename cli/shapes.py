@@ -53,7 +53,7 @@ def _icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
 
 SPHERE_FINE = _icosphere(1)  # 42 vertices, 80 faces
 SPHERE_COARSE = _icosphere(0)  # 12 vertices, 20 faces
-FINE_LIMIT = 20_000
+FINE_LIMIT = 2_000  # above this many points use 20-face spheres: Embree builds ~7 µs per triangle here
 
 
 def points_to_mesh(points: Points) -> tuple[Mesh, dict[str, np.ndarray]]:
