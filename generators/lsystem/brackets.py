@@ -21,21 +21,23 @@ def _small(a: np.ndarray) -> np.ndarray:
 class Brackets:
     """For every position: bracket depth after it, its innermost enclosing push, and the pop closing it.
 
-    ``enclosing[i]`` is -1 and ``closing[i]`` is n for positions outside every branch.
-    ``pops_upto[i]`` counts pops at positions <= i; ``pop_rank`` numbers the pops.
+    ``enclosing[i]`` is -1 and ``closing[i]`` is n for positions outside every branch;
+    ``pops_before[i]`` counts pops at positions < i (length n + 1).
     """
 
     n: int
     depth: np.ndarray
     enclosing: np.ndarray
     closing: np.ndarray
-    pop_positions: np.ndarray
+    pops_before: np.ndarray
 
     @classmethod
     def build(cls, is_push: np.ndarray, is_pop: np.ndarray) -> "Brackets":
         n = len(is_push)
-        depth = np.cumsum(is_push.astype(np.int32) - is_pop.astype(np.int32), dtype=np.int32)
-        brackets = np.flatnonzero(is_push | is_pop)
+        step = is_push.view(np.int8) - is_pop.view(np.int8)
+        depth = np.cumsum(step, dtype=np.int32)
+        is_bracket = is_push | is_pop
+        brackets = np.flatnonzero(is_bracket)
         level = depth[brackets] + is_pop[brackets]  # a push and its pop share a level
         order = np.argsort(_small(level), kind="stable")
         by_level = brackets[order]
@@ -49,38 +51,35 @@ class Brackets:
             parent[here] = pushes[up][np.searchsorted(pushes[up], pushes[here]) - 1]
         match_pop = np.full(n + 1, n, dtype=np.int64)
         match_pop[pushes] = pops
-        seen = np.full(n, -1, dtype=np.int64)  # what a position after each bracket is enclosed by
-        seen[pushes] = pushes
-        seen[pops] = parent
-        last = np.maximum.accumulate(np.where(is_push | is_pop, np.arange(n), -1)) if n else np.zeros(0, np.int64)
-        enclosing = np.where(last >= 0, seen[np.maximum(last, 0)], -1)
+        seen = np.full(len(brackets), -1, dtype=np.int64)  # what a position after each bracket is enclosed by
+        seen[order[0::2]] = pushes
+        seen[order[1::2]] = parent
+        rank = np.cumsum(is_bracket, dtype=np.int32) - 1  # index of the last bracket at or before i
+        enclosing = np.where(rank >= 0, seen[np.maximum(rank, 0)] if len(seen) else -1, -1)
         closing = match_pop[enclosing]  # enclosing == -1 -> match_pop[-1] == n
-        return cls(n, depth, enclosing, closing, np.flatnonzero(is_pop))
+        pops_before = np.concatenate([[0], np.cumsum(is_pop, dtype=np.int32)])
+        return cls(n, depth, enclosing, closing, pops_before)
 
-    def path_sum(self, positions: np.ndarray, values: np.ndarray, queries: np.ndarray) -> np.ndarray:
-        """Sum of ``values`` (given at sorted ``positions``) over the path of each sorted query position."""
+    def path_sum(self, positions: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """Path sums at sorted ``positions`` of ``values`` given at those same positions (0 where none)."""
         values = np.asarray(values, dtype=np.float64)
-        shape = (len(queries),) + values.shape[1:]
-        if len(positions) == 0 or len(queries) == 0:
-            return np.zeros(shape)
-        total = np.cumsum(values, axis=0)
-        upto = np.searchsorted(positions, queries, side="right") - 1
-        out = np.where((upto >= 0).reshape((-1,) + (1,) * (values.ndim - 1)), total[np.maximum(upto, 0)], 0.0)
-        npops = len(self.pop_positions)
+        if len(positions) == 0:
+            return values.copy()
+        out = np.cumsum(values, axis=0)
+        npops = int(self.pops_before[-1])
         if npops:
-            rank = np.searchsorted(self.pop_positions, self.closing[positions])  # npops when never closed
+            rank = self.pops_before[self.closing[positions]]  # npops when never closed
             flat = values.reshape(len(values), -1)
-            closed = np.stack([np.bincount(rank, weights=flat[:, k], minlength=npops + 1)[:npops]
-                               for k in range(flat.shape[1])], axis=1)
-            closed = np.cumsum(closed, axis=0)
-            pops_upto = np.searchsorted(self.pop_positions, queries, side="right") - 1
-            sub = np.where((pops_upto >= 0)[:, None], closed[np.maximum(pops_upto, 0)], 0.0)
-            out = out - sub.reshape(shape)
+            closed = np.empty((npops + 1, flat.shape[1]))
+            closed[0] = 0.0
+            for k in range(flat.shape[1]):
+                closed[1:, k] = np.cumsum(np.bincount(rank, weights=flat[:, k], minlength=npops + 1)[:npops])
+            out -= closed[self.pops_before[positions]].reshape(out.shape)
         return out
 
-    def path_count(self, positions: np.ndarray, queries: np.ndarray) -> np.ndarray:
-        """How many of ``positions`` lie on the path of each query (exact integers)."""
-        return np.rint(self.path_sum(positions, np.ones(len(positions)), queries)).astype(np.int64)
+    def path_count(self, positions: np.ndarray, marked: np.ndarray) -> np.ndarray:
+        """How many marked positions lie on the path of each of ``positions`` (a superset of the marked)."""
+        return np.rint(self.path_sum(positions, marked.astype(np.float64))).astype(np.int64)
 
 
 def last_on_path(counts_marked: np.ndarray, marked: np.ndarray, counts_query: np.ndarray, queries: np.ndarray) -> np.ndarray:

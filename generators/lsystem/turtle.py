@@ -132,6 +132,13 @@ def _rotation_of(ops: np.ndarray, args: np.ndarray, angle: float) -> tuple[np.nd
     return axis, sign * amount
 
 
+def powers(factor: float, exponents: np.ndarray) -> np.ndarray:
+    """factor ** exponents for small non-negative integer exponents, by table lookup."""
+    if factor == 1.0 or len(exponents) == 0:
+        return np.ones(len(exponents))
+    return (factor ** np.arange(int(exponents.max()) + 1, dtype=np.float64))[exponents]
+
+
 def _bend(frames: np.ndarray, tropism: np.ndarray, e: float) -> np.ndarray:
     """ABOP tropism: rotate each frame about H x T by e |H x T| (radians)."""
     h = frames[:, :, 0]
@@ -162,19 +169,59 @@ def _horizontal(frames: np.ndarray) -> np.ndarray:
     return out
 
 
-def _frames(ops: np.ndarray, args: np.ndarray, brackets: Brackets, s: TurtleSettings, queries: np.ndarray):
-    """Frames after each query position and before it (they differ only at steering ops)."""
-    steering = np.isin(ops, [OP[n] for n in ROTATIONS + ("horizontal",)])
+def _table(names) -> np.ndarray:
+    """Lookup table over op codes: ``_table(names)[ops]`` is a fast ``isin``."""
+    t = np.zeros(256, dtype=bool)
+    t[[OP[n] for n in names]] = True
+    return t
+
+
+STEERING = _table(ROTATIONS + ("horizontal",))
+MOVES = _table(("stem", "move"))
+TURTLE_3D = _table(set(ROTATIONS + ("horizontal",)) - set(PLANAR_ROTATIONS))
+PLANAR = _table(PLANAR_ROTATIONS)
+POLYGON_STARTS = _table(("polygon_start", "flower_polygon_start"))
+QUERIED = _table(set(OPS) - {"none", "push", "pop", "cut", "polygon_end", "color"})
+
+
+class Orientation:
+    """Turtle frames at the queried positions, kept compact until a subset is asked for."""
+
+    def __init__(self, theta=None, frames=None, after=None, before=None) -> None:
+        self.theta, self.event_frames, self.after_index, self.before_index = theta, frames, after, before
+
+    def frames(self, sel: np.ndarray, before: bool = False) -> np.ndarray:
+        if self.theta is not None:
+            t = np.radians(self.theta[sel])
+            c, s = np.cos(t), np.sin(t)
+            f = np.zeros((len(t), 3, 3))
+            f[:, 0, 0], f[:, 1, 0], f[:, 0, 1], f[:, 1, 1], f[:, 2, 2] = -s, c, c, s, -1.0
+            return f
+        index = (self.before_index if before else self.after_index)[sel]
+        out = self.event_frames[np.maximum(index, 0)]
+        out[index < 0] = INITIAL_FRAME
+        return out
+
+    def headings(self, sel: np.ndarray) -> np.ndarray:
+        """H before each selected op (the direction a move at that op goes)."""
+        if self.theta is not None:
+            t = np.radians(self.theta[sel])
+            return np.stack([-np.sin(t), np.cos(t), np.zeros(len(t))], axis=1)
+        return self.frames(sel, before=True)[:, :, 0]
+
+
+def _frames(q_ops: np.ndarray, q_args: np.ndarray, queries: np.ndarray, brackets: Brackets, s: TurtleSettings) -> Orientation:
+    """3-D frames: products of rotations along paths, or level by level where the state steers."""
+    steering = STEERING[q_ops]
     if s.susceptibility > 0:
-        steering |= np.isin(ops, [OP["stem"], OP["move"]])
-    events = np.flatnonzero(steering)
-    ev_ops, ev_args = ops[events], args[events]
-    count_ev = brackets.path_count(events, events)
-    count_q = brackets.path_count(events, queries)
-    parent = last_on_path(count_ev, events, count_ev - 1, events)  # strict: one fewer event on the path
-    axis, degrees = _rotation_of(ev_ops, ev_args, s.angle)
-    state_dependent = np.isin(ev_ops, [OP["horizontal"], OP["stem"], OP["move"]])
-    frames = np.empty((len(events), 3, 3))
+        steering |= MOVES[q_ops]
+    count = brackets.path_count(queries, steering)  # steering ops on the path of each query
+    ev = np.flatnonzero(steering)  # events, as indices into the queries
+    count_ev = count[ev]
+    ev_ops = q_ops[ev]
+    parent = last_on_path(count_ev, ev, count_ev - 1, ev)  # strict: one fewer event on the path
+    axis, degrees = _rotation_of(ev_ops, q_args[ev], s.angle)
+    state_dependent = (ev_ops == OP["horizontal"]) | MOVES[ev_ops]
     if not state_dependent.any():
         acc, jump = local_quaternions(axis, degrees), parent.copy()
         active = np.flatnonzero(jump >= 0)
@@ -184,6 +231,7 @@ def _frames(ops: np.ndarray, args: np.ndarray, brackets: Brackets, s: TurtleSett
             active = active[jump[active] >= 0]
         frames = np.matmul(INITIAL_FRAME, quaternion_matrices(acc))
     else:
+        frames = np.empty((len(ev), 3, 3))
         local = rotation_matrices(axis, degrees)
         tropism = np.asarray(s.tropism, dtype=np.float64)
         order = np.argsort(count_ev, kind="stable")
@@ -191,7 +239,8 @@ def _frames(ops: np.ndarray, args: np.ndarray, brackets: Brackets, s: TurtleSett
         for level in range(len(bounds) - 1):  # every event whose path holds `level+1` events, at once
             sel = order[bounds[level]:bounds[level + 1]]
             p = parent[sel]
-            base = np.where((p >= 0)[:, None, None], frames[np.maximum(p, 0)], INITIAL_FRAME)
+            base = frames[np.maximum(p, 0)]
+            base[p < 0] = INITIAL_FRAME
             out = np.matmul(base, local[sel])
             sd = state_dependent[sel]
             if sd.any():
@@ -200,28 +249,21 @@ def _frames(ops: np.ndarray, args: np.ndarray, brackets: Brackets, s: TurtleSett
                 bend = sd & ~hz
                 out[bend] = _bend(base[bend], tropism, s.susceptibility)
             frames[sel] = out
-    nearest = last_on_path(count_ev, events, count_q, queries)
-    after = np.where((nearest >= 0)[:, None, None], frames[np.maximum(nearest, 0)], INITIAL_FRAME)
+    m = np.arange(len(queries))
+    after = last_on_path(count_ev, ev, count, m)
     before = after
     if state_dependent.any():
-        is_event = nearest >= 0
-        is_event[is_event] = events[nearest[is_event]] == queries[is_event]
-        prev = np.where(is_event, parent[np.maximum(nearest, 0)], nearest)
-        before = np.where((prev >= 0)[:, None, None], frames[np.maximum(prev, 0)], INITIAL_FRAME)
-    return after, before
+        before = after.copy()
+        before[ev] = parent  # an event's own frame comes after it; before it is its parent's
+    return Orientation(frames=frames, after=after, before=before)
 
 
-def _planar_frames(ops: np.ndarray, args: np.ndarray, brackets: Brackets, s: TurtleSettings, queries: np.ndarray):
+def _planar_frames(q_ops: np.ndarray, q_args: np.ndarray, queries: np.ndarray, brackets: Brackets, s: TurtleSettings) -> Orientation:
     """Planar case (+, -, | only): the heading angle is a plain sum along the path."""
-    turning = np.flatnonzero(np.isin(ops, [OP[n] for n in PLANAR_ROTATIONS]))
-    _, degrees = _rotation_of(ops[turning], args[turning], s.angle)
-    theta = np.radians(brackets.path_sum(turning, degrees, queries))
-    c, sn = np.cos(theta), np.sin(theta)
-    frames = np.zeros((len(queries), 3, 3))
-    frames[:, 0, 0], frames[:, 1, 0] = -sn, c
-    frames[:, 0, 1], frames[:, 1, 1] = c, sn
-    frames[:, 2, 2] = -1.0
-    return frames, frames
+    turning = np.flatnonzero(PLANAR[q_ops])
+    turns = np.zeros(len(q_ops))
+    turns[turning] = _rotation_of(q_ops[turning], q_args[turning], s.angle)[1]
+    return Orientation(theta=brackets.path_sum(queries, turns))
 
 
 def interpret(ops: np.ndarray, args: np.ndarray, settings: TurtleSettings) -> TurtleResult:
@@ -230,95 +272,106 @@ def interpret(ops: np.ndarray, args: np.ndarray, settings: TurtleSettings) -> Tu
     ops = np.asarray(ops, dtype=np.uint8)
     args = np.asarray(args, dtype=np.float64)
     brackets = Brackets.build(ops == OP["push"], ops == OP["pop"])
-    depth = brackets.depth
-    starts_polygon = (ops == OP["polygon_start"]) | (ops == OP["flower_polygon_start"])
-    poly_open = np.cumsum(starts_polygon.astype(np.int32) - (ops == OP["polygon_end"]), dtype=np.int32)
-    in_polygon = poly_open > 0
-    moving = np.isin(ops, [OP["stem"], OP["move"]])
-    organ = np.isin(ops, [OP["leaf"], OP["flower"], OP["polygon_start"], OP["flower_polygon_start"], OP["vertex"]])
-    queries = np.flatnonzero(moving | organ)
-    used = set(np.unique(ops).tolist())
-    planar = s.susceptibility == 0 and not used & {OP[n] for n in set(ROTATIONS + ("horizontal",)) - set(PLANAR_ROTATIONS)}
-    after, before = (_planar_frames if planar else _frames)(ops, args, brackets, s, queries)
+    queries = np.flatnonzero(QUERIED[ops])
+    q_ops, q_args = ops[queries], args[queries]
+    q_depth = brackets.depth[queries]
+    q_closing = brackets.closing[queries]
+    used = np.zeros(256, dtype=bool)
+    used[q_ops] = True
+    planar = s.susceptibility == 0 and not (used & TURTLE_3D).any()
+    orientation = (_planar_frames if planar else _frames)(q_ops, q_args, queries, brackets, s)
 
-    q_ops, q_args, q_depth = ops[queries], args[queries], depth[queries]
-    is_move = np.isin(q_ops, [OP["stem"], OP["move"]])
-    length = np.where(np.isnan(q_args), s.step * s.length_factor ** q_depth, s.step * q_args)
-    moves = queries[is_move]
-    disp = before[is_move, :, 0] * length[is_move, None]
-    position = brackets.path_sum(moves, disp, queries)
+    in_polygon = None
+    if (used & POLYGON_STARTS).any():
+        starts_polygon = POLYGON_STARTS[ops]
+        open_count = np.cumsum(starts_polygon.view(np.int8) - (ops == OP["polygon_end"]).view(np.int8), dtype=np.int32)
+        in_polygon = open_count[queries] > 0
+    is_move = MOVES[q_ops]
+    moves = np.flatnonzero(is_move)
+    length = np.where(np.isnan(q_args[moves]), s.step * powers(s.length_factor, q_depth[moves]), s.step * q_args[moves])
+    disp = np.zeros((len(queries), 3))
+    disp[moves] = orientation.headings(moves) * length[:, None]
+    position = brackets.path_sum(queries, disp)
 
-    drawn = is_move & (q_ops == OP["stem"]) & ~in_polygon[queries]
-    d_pos = queries[drawn]
+    drawn_mask = q_ops == OP["stem"]
+    if in_polygon is not None:
+        drawn_mask &= ~in_polygon
+    drawn = np.flatnonzero(drawn_mask)
     ends = position[drawn]
-    starts = ends - disp[drawn[is_move]]
-    seg_len = length[drawn]
-    radius = _widths(ops, args, brackets, d_pos, s)
-    r_start, r_end = radius, radius
-    cum = np.concatenate([[0.0], np.cumsum(seg_len)])
-    below = lambda p: np.searchsorted(d_pos, p, side="left")  # drawn segments strictly before p  # noqa: E731
-    remaining = cum[below(brackets.closing[d_pos])] - cum[below(d_pos) + 1]  # drawn descendants
-    if s.taper > 0 and len(d_pos):
-        enc = brackets.enclosing[d_pos]
-        branch = cum[below(brackets.closing[d_pos])] - np.where(enc >= 0, cum[below(np.maximum(enc, 0))], 0.0)
-        fraction = lambda x: 1.0 - s.taper * (1.0 - np.sqrt(np.clip(x / np.maximum(branch, 1e-300), 0, 1)))  # noqa: E731
-        r_start, r_end = radius * fraction(remaining + seg_len), radius * fraction(remaining)
-    tips = remaining <= 0
+    starts = ends - disp[drawn]
+    seg_len = np.zeros(len(queries))
+    seg_len[moves] = length
+    seg_len[~drawn_mask] = 0.0
+    cum = np.concatenate([[0.0], np.cumsum(seg_len)])  # drawn length before each query
+    queries_before = np.concatenate([[0], np.cumsum(QUERIED[ops], dtype=np.int32)])  # n + 1
+    closing = q_closing[drawn]
+    within = cum[queries_before[closing]]  # drawn length before the end of the branch
+    remaining = within - cum[drawn + 1]  # drawn descendants of each segment
+    radius = _widths(q_ops, q_args, queries, brackets, drawn, q_depth, s)
+    r_start = r_end = radius
+    if s.taper > 0 and len(drawn):
+        enc = brackets.enclosing[queries[drawn]]
+        branch = within - np.where(enc >= 0, cum[queries_before[np.maximum(enc, 0)]], 0.0)
+        scale = np.maximum(branch, 1e-300)
+        r_start = radius * (1.0 - s.taper * (1.0 - np.sqrt(np.clip((remaining + seg_len[drawn]) / scale, 0, 1))))
+        r_end = radius * (1.0 - s.taper * (1.0 - np.sqrt(np.clip(remaining / scale, 0, 1))))
+    tips = drawn[remaining <= 0]
 
     def organs(name: str):
-        m = q_ops == OP[name]
-        size = np.where(np.isnan(q_args[m]), 1.0, q_args[m])
-        return position[m], after[m], size
+        sel = np.flatnonzero(q_ops == OP[name])
+        size = np.where(np.isnan(q_args[sel]), 1.0, q_args[sel])
+        return position[sel], orientation.frames(sel), size
 
     leaf_p, leaf_f, leaf_s = organs("leaf")
     flower_p, flower_f, flower_s = organs("flower")
     vertices, faces, flower_faces, count = _polygons(ops, queries, q_ops, position, in_polygon, is_move)
     return TurtleResult(
         starts, ends, r_start, r_end, leaf_p, leaf_f, leaf_s,
-        ends[tips], after[drawn][tips], np.ones(int(tips.sum())), flower_p, flower_f, flower_s,
-        vertices, faces, flower_faces, count, int(depth.max(initial=0)), bool(planar),
+        position[tips], orientation.frames(tips), np.ones(len(tips)), flower_p, flower_f, flower_s,
+        vertices, faces, flower_faces, count, int(brackets.depth.max(initial=0)), bool(planar),
     )
 
 
-def _widths(ops: np.ndarray, args: np.ndarray, brackets: Brackets, drawn: np.ndarray, s: TurtleSettings) -> np.ndarray:
+def _widths(q_ops, q_args, queries, brackets: Brackets, drawn: np.ndarray, q_depth, s: TurtleSettings) -> np.ndarray:
     """Stem radius at each drawn op: ``!(w)`` sets (times width_scale), ``!`` multiplies by width_decrement,
     and otherwise the radius shrinks by width_factor per branch order."""
-    width_ops = np.flatnonzero(ops == OP["width"])
-    base = s.width * s.width_factor ** brackets.depth[drawn].astype(np.float64)
-    if len(width_ops) == 0:
+    base = s.width * powers(s.width_factor, q_depth[drawn])
+    is_width = q_ops == OP["width"]
+    if not is_width.any():
         return base
-    is_set = ~np.isnan(args[width_ops])
-    sets, decs = width_ops[is_set], width_ops[~is_set]
-    dec_count = brackets.path_count(decs, drawn) if len(decs) else np.zeros(len(drawn), np.int64)
-    if len(sets) == 0:
-        return base * s.width_decrement ** dec_count
-    set_count = brackets.path_count(sets, sets)
-    nearest = last_on_path(set_count, sets, brackets.path_count(sets, drawn), drawn)
-    dec_at_set = brackets.path_count(decs, sets) if len(decs) else np.zeros(len(sets), np.int64)
+    is_set = is_width & ~np.isnan(q_args)
+    decs = brackets.path_count(queries, is_width & ~is_set)
+    if not is_set.any():
+        return base * s.width_decrement ** decs[drawn]
+    sets = np.flatnonzero(is_set)
+    set_count = brackets.path_count(queries, is_set)
+    nearest = last_on_path(set_count[sets], sets, set_count[drawn], drawn)
     has = nearest >= 0
-    value = np.where(has, args[sets][np.maximum(nearest, 0)] * s.width_scale, base)
-    since = dec_count - np.where(has, dec_at_set[np.maximum(nearest, 0)], 0)
+    at = sets[np.maximum(nearest, 0)]
+    value = np.where(has, q_args[at] * s.width_scale, base)
+    since = decs[drawn] - np.where(has, decs[at], 0)
     return value * s.width_decrement ** since
 
 
 def _polygons(ops, queries, q_ops, position, in_polygon, is_move):
     """ABOP ``{ ... }`` polygons: vertices at ``.`` (when the polygon has any), else at the start and
     after every move inside; triangulated as fans. Returns vertices, leaf faces, flower faces, count."""
+    empty = np.zeros((0, 3), np.int64)
+    if in_polygon is None:
+        return np.zeros((0, 3)), empty, empty, 0
     is_start = (ops == OP["polygon_start"]) | (ops == OP["flower_polygon_start"])
     poly_id = np.cumsum(is_start)
-    count = int(poly_id[-1]) + 1 if len(poly_id) else 1
+    count = int(poly_id[-1]) + 1
     petal = np.zeros(count, dtype=bool)
     petal[poly_id[ops == OP["flower_polygon_start"]]] = True
-    q_in = in_polygon[queries]
     q_id = poly_id[queries]
     has_dots = np.zeros(count, dtype=bool)
     dots = q_ops == OP["vertex"]
-    has_dots[q_id[dots & q_in]] = True
+    has_dots[q_id[dots & in_polygon]] = True
     q_start = (q_ops == OP["polygon_start"]) | (q_ops == OP["flower_polygon_start"])
-    record = q_in & np.where(has_dots[q_id], dots, q_start | is_move)
+    record = in_polygon & np.where(has_dots[q_id], dots, q_start | is_move)
     ids = q_id[record]
     verts = position[record]
-    empty = np.zeros((0, 3), np.int64)
     if len(ids) == 0:
         return np.zeros((0, 3)), empty, empty, 0
     first = np.searchsorted(ids, ids, side="left")

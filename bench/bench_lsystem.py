@@ -1,0 +1,89 @@
+"""L-system benchmarks: derivation of a 10-million-symbol string, turtle throughput (2-D and 3-D),
+and building a plant of about a million segments with 100 000 leaves. Prints figures only.
+
+    /work/venv/bin/python bench/bench_lsystem.py
+"""
+from __future__ import annotations
+
+import resource
+import time
+import tracemalloc
+
+import numpy as np
+
+from natsim.generators.lsystem import GENERATORS
+from natsim.generators.lsystem.params import LSystemParams
+from natsim.generators.lsystem.plant import OpTable, build_lsystem, settings_of
+from natsim.generators.lsystem.presets import PRESETS
+from natsim.generators.lsystem.turtle import interpret
+from natsim.generators.registry import Context
+
+
+def derive_to(params: dict, n: int):
+    p = LSystemParams(**{**params, "iterations": n, "max_symbols": 10**9})
+    ls = build_lsystem(p)
+    word, rng = ls.axiom_word(), np.random.default_rng(0)
+    last = 0.0
+    t0 = time.perf_counter()
+    for _ in range(n):
+        t = time.perf_counter()
+        word = ls.derive(word, rng, 10**9, 2**62, 1)
+        last = time.perf_counter() - t
+    return p, ls, word, time.perf_counter() - t0, last
+
+
+def python_baseline(ls, word, symbols: int = 200_000) -> float:
+    """Symbols per second of a plain Python string rewrite (str.join over a dict), the naive baseline."""
+    text = ls.to_text(word)[:symbols]
+    rules = {r.symbol: r.successor_text for r in ls.rules}
+    t = time.perf_counter()
+    "".join(rules.get(c, c) for c in text)
+    return len(text) / (time.perf_counter() - t)
+
+
+def bench_derivation() -> None:
+    p, ls, word, total, last = derive_to(PRESETS["abop-1.24d"], 13)
+    baseline = python_baseline(ls, word)
+    print(f"derivation  abop-1.24d n=13: {len(word):,} symbols; all 13 steps {total:.3f} s, "
+          f"last step {last:.3f} s = {len(word) / last / 1e6:.1f} M symbols/s out "
+          f"(python str rewrite: {baseline / 1e6:.1f} M symbols/s, ratio {len(word) / last / baseline:.1f}x)")
+
+
+def bench_turtle(name: str, n: int) -> None:
+    p, ls, word, _, _ = derive_to(PRESETS[name], n)
+    ops, args = OpTable(ls, p).expand(word)
+    tracemalloc.start()
+    t = time.perf_counter()
+    result = interpret(ops, args, settings_of(p))
+    elapsed = time.perf_counter() - t
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    print(f"turtle      {name} n={n}: {len(word):,} symbols ({len(ops):,} ops), {len(result.starts):,} segments "
+          f"in {elapsed:.3f} s = {len(word) / elapsed / 1e6:.1f} M symbols/s, peak {peak / 2**20:,.0f} MiB "
+          f"({peak / len(word):.0f} B/symbol), {'planar' if result.planar else '3-D'}")
+
+
+def bench_big_plant() -> None:
+    params = {**PRESETS["abop-1.24e"], "iterations": 10, "tips": "leaf", "flower_fraction": 0.1,
+              "angle": 25.7, "symbols": {"+": "roll_left", "-": "pitch_down"}}  # made 3-D
+    spec = GENERATORS["lsystem"]
+    p = spec.params(**params)
+    tracemalloc.start()
+    t = time.perf_counter()
+    stages = list(spec.stages(p, np.random.default_rng(0), Context()))
+    elapsed = time.perf_counter() - t
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    info = stages[-1].info
+    print(f"plant       1.24e made 3-D, n=10: {info['length']:,} symbols, {info['segments']:,} segments, "
+          f"{info['leaves']:,} leaves, {info['flowers']:,} flowers; all 11 stages {elapsed:.2f} s, "
+          f"peak {peak / 2**20:,.0f} MiB (process max RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**10:,.0f} MiB)")
+
+
+if __name__ == "__main__":
+    bench_derivation()
+    bench_turtle("abop-1.24d", 12)
+    bench_turtle("abop-1.9a", 6)
+    bench_turtle("abop-1.25", 9)
+    bench_turtle("abop-2.8a", 9)
+    bench_big_plant()
