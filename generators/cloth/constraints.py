@@ -10,30 +10,31 @@ def strain(x: np.ndarray, ends: np.ndarray, rest: np.ndarray) -> np.ndarray:
     return np.linalg.norm(x[ends[:, 1]] - x[ends[:, 0]], axis=1) / rest - 1.0
 
 
-def limit_strain(x: np.ndarray, inv_mass: np.ndarray, ends: np.ndarray, rest: np.ndarray,
-                 limit: float, iterations: int) -> None:
+def limit_strain(x: np.ndarray, inv_mass: np.ndarray, ends: np.ndarray, rest: np.ndarray, alive: np.ndarray,
+                 groups: list[np.ndarray], limit: float, iterations: int) -> None:
     """Provot 1995: move the ends of springs stretched beyond (1 + limit) L0 back to that length.
 
-    Jacobi passes: each over-stretched spring proposes a correction split by inverse mass;
-    a vertex takes the average of its proposals (bincount keeps the sum order fixed).
+    Gauss-Seidel over groups of springs that share no particle (see ``color_springs``), so
+    every correction inside a group is exact and independent; the split follows inverse mass.
     """
-    a, b = ends[:, 0], ends[:, 1]
-    w = inv_mass[a] + inv_mass[b]
-    count = len(x)
     for _ in range(iterations):
-        d = x[b] - x[a]
-        length = np.linalg.norm(d, axis=1)
-        target = (1.0 + limit) * rest
-        over = (length > target) & (w > 0)
-        if not np.any(over):
+        moved = False
+        for g in groups:
+            a, b = ends[g, 0], ends[g, 1]
+            d = x[b] - x[a]
+            length = np.linalg.norm(d, axis=1)
+            target = (1.0 + limit) * rest[g]
+            w = inv_mass[a] + inv_mass[b]
+            over = (length > target) & (w > 0) & alive[g]
+            if not np.any(over):
+                continue
+            moved = True
+            a, b, d, w = a[over], b[over], d[over], w[over]
+            step = ((length[over] - target[over]) / (length[over] * w))[:, None] * d
+            x[a] += inv_mass[a][:, None] * step
+            x[b] -= inv_mass[b][:, None] * step
+        if not moved:
             return
-        ao, bo, do, lo = a[over], b[over], d[over], length[over]
-        excess = ((lo - target[over]) / lo)[:, None] * do / w[over][:, None]
-        index = np.concatenate([ao, bo])
-        moves = np.concatenate([excess * inv_mass[ao][:, None], -excess * inv_mass[bo][:, None]])
-        hits = np.bincount(index, minlength=count).astype(np.float64)
-        total = np.stack([np.bincount(index, weights=moves[:, c], minlength=count) for c in range(3)], axis=1)
-        x += total / np.maximum(hits, 1.0)[:, None]
 
 
 def creep(x: np.ndarray, ends: np.ndarray, rest: np.ndarray, yield_strain: float, rate: float, dt: float) -> None:

@@ -11,21 +11,35 @@ def scatter_pairs(a: np.ndarray, b: np.ndarray, force: np.ndarray, count: int) -
                      for c in range(3)], axis=1)
 
 
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot product of (N,3) arrays."""
+    return np.einsum("ij,ij->i", a, b)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (N,3) arrays (faster than np.cross for small rows)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
 def spring_forces(x: np.ndarray, v: np.ndarray, a: np.ndarray, b: np.ndarray, rest: np.ndarray,
                   k: np.ndarray, kd: np.ndarray) -> np.ndarray:
     """Hooke springs with damping along the spring on relative velocity only (free fall is not slowed)."""
     d = x[b] - x[a]
-    length = np.linalg.norm(d, axis=1)
+    length = np.sqrt(dot(d, d))
     u = d / np.maximum(length, 1e-12)[:, None]
-    closing = np.sum((v[b] - v[a]) * u, axis=1)
+    closing = dot(v[b] - v[a], u)
     magnitude = k * (length - rest) + kd * closing
     return scatter_pairs(a, b, magnitude[:, None] * u, len(x))
 
 
 def spring_energy(x: np.ndarray, a: np.ndarray, b: np.ndarray, rest: np.ndarray, k: np.ndarray) -> float:
     """Elastic energy stored in the springs (J)."""
-    length = np.linalg.norm(x[b] - x[a], axis=1)
-    return float(0.5 * np.sum(k * (length - rest) ** 2))
+    d = x[b] - x[a]
+    return float(0.5 * np.sum(k * (np.sqrt(dot(d, d)) - rest) ** 2))
 
 
 def wind_at(t: float, x: np.ndarray, wind: np.ndarray, gust: float, frequency: float) -> np.ndarray:
@@ -46,16 +60,16 @@ def aero_forces(x: np.ndarray, v: np.ndarray, faces: np.ndarray, wind: np.ndarra
     acts across the flow in the plane of u and n (Keckeisen et al. 2004). A third goes to each corner.
     """
     p0, p1, p2 = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
-    cross = np.cross(p1 - p0, p2 - p0)
-    double_area = np.linalg.norm(cross, axis=1)
-    n = cross / np.maximum(double_area, 1e-20)[:, None]
+    normal = cross(p1 - p0, p2 - p0)
+    double_area = np.sqrt(dot(normal, normal))
+    n = normal / np.maximum(double_area, 1e-20)[:, None]
     area = 0.5 * double_area
     u = (v[faces[:, 0]] + v[faces[:, 1]] + v[faces[:, 2]]) / 3.0 - wind
-    speed = np.linalg.norm(u, axis=1)
-    un = np.sum(u * n, axis=1)
+    speed = np.sqrt(dot(u, u))
+    un = dot(u, n)
     force = -0.5 * density * drag * (area * speed * un)[:, None] * n
-    across = np.cross(np.cross(n, u), u)
-    across_len = np.linalg.norm(across, axis=1)
+    across = cross(cross(n, u), u)
+    across_len = np.sqrt(dot(across, across))
     cos_t = un / np.maximum(speed, 1e-20)
     force += (0.5 * density * lift * area * speed ** 2 * cos_t / np.maximum(across_len, 1e-20))[:, None] * across * (across_len > 1e-20)[:, None]
     third = np.repeat(force / 3.0, 3, axis=0)

@@ -11,7 +11,7 @@ from ..geometry import Mesh, merge_meshes
 from ..registry import Context
 from . import collisions
 from .elements import Bending, Membrane, build_bending, build_membrane
-from .grid import BEND, SHEAR, STRUCTURAL, Sheet, Springs, grid_sheet, grid_springs, mesh_sheet, mesh_springs
+from .grid import BEND, SHEAR, SPRING_KINDS, STRUCTURAL, Sheet, Springs, grid_sheet, grid_springs, mesh_sheet, mesh_springs
 from .meshsdf import mesh_collider, read_mesh
 from .params import NAMED_PINS, ClothParams, Collider
 
@@ -44,6 +44,9 @@ class ClothModel:
 def build(params: ClothParams, rng: np.random.Generator, ctx: Context) -> ClothModel:
     """The cloth at rest, ready to step."""
     sheet, springs = _sheet_and_springs(params, ctx)
+    if params.model == "mass_spring":
+        wanted = np.isin(springs.kind, [SPRING_KINDS.index(t) for t in params.spring_types])
+        springs = Springs(springs.ends[wanted], springs.kind[wanted], springs.area[wanted])
     if params.jitter > 0:
         offset = rng.normal(0.0, params.jitter, sheet.positions.shape)
         sheet = Sheet(sheet.positions + offset, sheet.faces, sheet.uvs, sheet.masses, sheet.rows, sheet.cols)

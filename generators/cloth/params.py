@@ -98,6 +98,9 @@ class ClothParams(Params):
     orientation: Literal["vertical", "horizontal"] = Field("vertical", description="vertical: XY plane hanging down; horizontal: XZ plane")
     center: Vec3 = Field((0.0, 0.0, 0.0), description="centre of the grid at rest")
     mesh: Optional[str] = Field(None, description="a triangle mesh file to use instead of the grid (a garment, a disc)")
+    spring_types: list[Literal["structural", "shear", "bend"]] = Field(
+        default_factory=lambda: ["structural", "shear", "bend"], min_length=1,
+        description="which of the lecture's springs the mass-spring grid has")
     density: float = Field(0.2, description="kg/m^2 (cotton 0.1-0.3)")
     stretch: float = Field(1000.0, description="N/m: stretch stiffness (warp direction for triangles)")
     weft_stretch: Optional[float] = Field(None, description="N/m: triangle model's weft (v) stiffness; default = stretch")

@@ -68,9 +68,16 @@ class Simulation:
             spacing = float(np.median(model.rest[model.structural]))
             thickness = params.self_thickness or 0.6 * spacing
             self.self_collision = SelfCollision(model.sheet.positions, thickness)
+        self.limit_groups: list[np.ndarray] = []
+        if params.strain_limiting:
+            structural = np.nonzero(model.structural)[0]
+            self.limit_groups = [structural[g] for g in color_springs(model.springs.ends[structural], len(self.x))]
         self.groups: list[np.ndarray] = []
         if params.integrator == "xpbd":
             self.groups = color_springs(model.springs.ends, len(self.x))
+        self._a = np.ascontiguousarray(model.springs.ends[:, 0])
+        self._b = np.ascontiguousarray(model.springs.ends[:, 1])
+        self._all_alive = True
         self.fast = self._fast_path()
 
     def _fast_path(self) -> DrjitSprings | None:
@@ -102,9 +109,10 @@ class Simulation:
             self.time += self.substeps * self.dt
         else:
             step = self._xpbd_substep if self.params.integrator == "xpbd" else self._explicit_substep
-            for _ in range(self.substeps):
-                step()
-                self.time += self.dt
+            with np.errstate(all="ignore"):  # an exploding frame is reported by _check, not by warnings
+                for _ in range(self.substeps):
+                    step()
+                    self.time += self.dt
         self.frame += 1
         self._check()
 
@@ -113,9 +121,7 @@ class Simulation:
         m = self.model
         f = m.sheet.masses[:, None] * self.gravity
         if springs:
-            live = m.alive
-            ends = m.springs.ends[live]
-            f += spring_forces(x, v, ends[:, 0], ends[:, 1], m.rest[live], m.k[live], m.kd[live])
+            f += spring_forces(x, v, *self._live_springs())
         if self.params.air_density > 0:
             faces = m.sheet.faces[m.face_alive]
             centroids = x[faces].mean(axis=1)
@@ -124,6 +130,15 @@ class Simulation:
         if m.membrane is not None:
             f += membrane_forces(x, m.membrane) + bending_forces(x, m.bending)
         return f
+
+    def _live_springs(self) -> tuple[np.ndarray, ...]:
+        """Ends a, b, rest, k, kd of the intact springs (no copies while none has torn)."""
+        m = self.model
+        if self._all_alive and m.alive.all():
+            return self._a, self._b, m.rest, m.k, m.kd
+        self._all_alive = False
+        live = m.alive
+        return self._a[live], self._b[live], m.rest[live], m.k[live], m.kd[live]
 
     def _explicit_substep(self) -> None:
         """The lecture's semi-implicit Euler: v += a dt; r += v dt; then constraints and contacts."""
@@ -175,8 +190,8 @@ class Simulation:
         self._move_handles(self.x, self.v, t)
         if p.strain_limiting:
             before = self.x.copy()
-            live = m.alive & m.structural
-            limit_strain(self.x, m.inv_mass, m.springs.ends[live], m.rest[live], p.strain_limit, p.strain_iterations)
+            limit_strain(self.x, m.inv_mass, m.springs.ends, m.rest, m.alive, self.limit_groups, p.strain_limit,
+                         p.strain_iterations)
             self.v += (self.x - before) / self.dt
         if m.colliders:
             collisions.respond(self.x, self.v, self.movable, m.colliders, t)
@@ -198,9 +213,10 @@ class Simulation:
                 m.bending = build_bending(m.sheet.positions, m.membrane.faces, self.params.bend_value)
                 m.alive &= edges_in_faces(m.springs.ends, m.membrane.faces)
             return
-        over = m.alive & (strain(self.x, m.springs.ends, m.rest) > limit)
-        if np.any(over):
-            m.alive &= ~over
+        stretched = np.where(m.alive, strain(self.x, m.springs.ends, m.rest), -np.inf)
+        worst = int(np.argmax(stretched))
+        if stretched[worst] > limit:  # one spring per substep: the crack runs from its tip instead of shattering
+            m.alive[worst] = False
             m.face_alive = alive_faces(m.sheet.faces, m.springs.ends, m.alive)
 
     def _check(self) -> None:
