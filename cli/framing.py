@@ -18,6 +18,7 @@ class View:
 
 
 THREE_QUARTER = np.array([0.75, 0.55, 1.0])
+THREE_QUARTER_LOW = np.array([0.75, 0.32, 1.0])  # wide flat scenes (terrain): keep the horizon in view
 TOP = np.array([0.0, 1.0, 0.02])
 
 
@@ -36,7 +37,9 @@ def frame(camera: C.Camera, bbox: np.ndarray | None, planar: bool) -> View:
     if camera.position is not None:
         return View(np.asarray(camera.position, float), look_at, up, camera.fov)
     view = camera.view if camera.view != "auto" else ("front" if planar else "three_quarter")
-    direction = {"front": np.array([0.0, 0.0, 1.0]), "three_quarter": THREE_QUARTER, "top": TOP}[view]
+    extent = bbox[1] - bbox[0]
+    flat = extent[1] < 0.35 * max(extent[0], extent[2])
+    direction = {"front": np.array([0.0, 0.0, 1.0]), "three_quarter": THREE_QUARTER_LOW if flat else THREE_QUARTER, "top": TOP}[view]
     direction = direction / np.linalg.norm(direction)
     if planar and view == "front":
         half = (bbox[1] - bbox[0])[:2].max() / 2  # a flat figure: fit its extent, not its sphere
@@ -57,9 +60,9 @@ def default_lights(planar: bool) -> list:
 
 
 def ground_height(ground: C.Ground, bbox: np.ndarray | None) -> tuple[float, float]:
-    """(height, size) of the ground plane: under the lowest point, ten times the scene wide."""
+    """(height, size) of the ground plane: under the lowest point, wide enough to reach the horizon."""
     if bbox is None:
         bbox = np.array([[-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]])
     height = ground.height if ground.height is not None else float(bbox[0, 1])
-    size = ground.size if ground.size is not None else 10 * float(np.max(bbox[1] - bbox[0]))
+    size = ground.size if ground.size is not None else 1000 * float(np.max(bbox[1] - bbox[0]))  # reaches the horizon
     return height, max(size, 1.0)

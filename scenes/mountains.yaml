@@ -9,7 +9,7 @@ render: {width: 480, height: 320, spp: 32, exposure: 1.0}
 camera: {position: [8.5, 4.2, 8.5], look_at: [0, 0.6, 0], fov: 42}   # a 3/4 aerial view
 lights:
   - {type: sky, elevation: 22, azimuth: 150}
-ground: {size: 400, material: {type: diffuse, color: [0.32, 0.30, 0.26]}}
+ground: {material: {type: diffuse, color: [0.32, 0.30, 0.26]}}
 objects:
   - name: range
     generator: fbm

@@ -7,7 +7,7 @@ seed: 5
 render: {width: 320, height: 240, spp: 16, exposure: 1.0}
 camera: {position: [8, 5, 8], look_at: [0, 0.4, 0], fov: 42}
 lights: [{type: sky, elevation: 25, azimuth: 140}]
-ground: {size: 400, material: {type: diffuse, color: [0.30, 0.28, 0.24]}}
+ground: {material: {type: diffuse, color: [0.30, 0.28, 0.24]}}
 objects:
   - name: valley
     generator: diamond_square

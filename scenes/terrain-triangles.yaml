@@ -8,7 +8,7 @@ seed: 4
 render: {width: 320, height: 240, spp: 16}
 camera: {position: [7, 5.5, 7], look_at: [0, 0, 0], fov: 45}
 lights: [{type: sky, elevation: 30, azimuth: 140}]
-ground: {size: 400, material: {type: diffuse, color: [0.30, 0.28, 0.24]}}
+ground: {material: {type: diffuse, color: [0.30, 0.28, 0.24]}}
 objects:
   - name: island
     generator: triangles
