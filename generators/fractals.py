@@ -63,22 +63,51 @@ def _lift(xy: np.ndarray, z: float | np.ndarray = 0.0) -> np.ndarray:
     return np.column_stack([xy, np.broadcast_to(z, (len(xy),))])
 
 
-def _extrude(xy: np.ndarray, faces: np.ndarray, edges: np.ndarray, depth: float) -> Mesh:
+def _extrude(xy: np.ndarray, faces: np.ndarray, edges: np.ndarray, depth: float, colors: np.ndarray | None = None) -> Mesh:
     """A closed slab of thickness ``depth`` from a flat counter-clockwise triangulation.
 
-    ``edges`` (E,2) are the boundary edges, oriented with the interior on their left.
+    ``edges`` (E,2) are the boundary edges, oriented with the interior on their left;
+    ``colors`` (per vertex of ``xy``) are copied to both faces of the slab.
     """
     n = len(xy)
     vertices = np.concatenate([_lift(xy, depth / 2), _lift(xy, -depth / 2)])
     a, b = edges[:, 0], edges[:, 1]
     sides = np.concatenate([np.stack([a + n, b + n, b], 1), np.stack([a + n, b, a], 1)])
-    return Mesh(vertices, np.concatenate([faces, faces[:, ::-1] + n, sides]))
+    both = None if colors is None else np.concatenate([colors, colors])
+    return Mesh(vertices, np.concatenate([faces, faces[:, ::-1] + n, sides]), colors=both)
 
 
-def _flat_mesh(xy: np.ndarray, faces: np.ndarray) -> Mesh:
+def _flat_mesh(xy: np.ndarray, faces: np.ndarray, colors: np.ndarray | None = None) -> Mesh:
     """A flat mesh in the XY plane facing +Z."""
     normals = np.tile(np.array([0.0, 0.0, 1.0]), (len(xy), 1))
-    return Mesh(_lift(xy), faces, normals)
+    return Mesh(_lift(xy), faces, normals, colors=colors)
+
+
+RGB = tuple[float, float, float]
+
+
+def _check_palette(palette: list[RGB] | None, copies: int) -> list[RGB] | None:
+    if palette is not None and (len(palette) != copies or any(not 0.0 <= c <= 1.0 for rgb in palette for c in rgb)):
+        raise ValueError(f"palette needs {copies} RGB colors (one per copy) with components in [0, 1]")
+    return palette
+
+
+def address_colors(count: int, copies: int, levels: int, palette: Sequence[RGB]) -> np.ndarray:
+    """RGB (count,3) of every piece from its address: which copy it is at each level, coarse levels weigh most.
+
+    Piece i of iteration ``levels`` has the base-``copies`` digits of i as its address,
+    most significant first (the order the steps emit), so the copies of iteration 1 take
+    the palette's colors and every finer level shades them: the self-similarity shows.
+    """
+    colors = np.asarray(palette, dtype=np.float64)
+    index = np.arange(count)
+    total, weight_sum = np.zeros((count, 3)), 0.0
+    for level in range(levels):
+        digit = (index // copies ** (levels - 1 - level)) % copies
+        weight = 0.55**level
+        total += weight * colors[digit]
+        weight_sum += weight
+    return total / weight_sum if levels else np.broadcast_to(colors.mean(axis=0), (count, 3))
 
 
 def _iterations(params: Params) -> int:
@@ -510,6 +539,12 @@ class SierpinskiParams(Params):
     iterations: int = Field(6, ge=0, description="Iterations 0..n; iteration n has 3ⁿ triangles.")
     size: float = Field(2.0, gt=0, description="Side of the initial triangle.")
     thickness: float = Field(0.0, ge=0, description="Extrude every triangle into a closed prism of this thickness (0 = flat).")
+    palette: list[RGB] | None = Field(None, description="Three RGB colors: per-vertex colors from each triangle's address (None: the material's color).")
+
+    @field_validator("palette")
+    @classmethod
+    def _three_colors(cls, v: list[RGB] | None) -> list[RGB] | None:
+        return _check_palette(v, 3)
 
 
 def sierpinski_step(corners: np.ndarray) -> np.ndarray:
@@ -519,18 +554,19 @@ def sierpinski_step(corners: np.ndarray) -> np.ndarray:
 
 
 def _sierpinski_bytes(p: SierpinskiParams) -> int:
-    t = 3**p.iterations
-    return t * (6 * 12 + 8 * 12) if p.thickness > 0 else t * (3 * 24 + 12)
+    t, color = 3**p.iterations, (12 if p.palette else 0)
+    return t * (6 * (12 + color) + 8 * 12) if p.thickness > 0 else t * (3 * (24 + color) + 12)
 
 
-def _triangle_mesh(corners: np.ndarray, thickness: float) -> Mesh:
+def _triangle_mesh(corners: np.ndarray, thickness: float, colors: np.ndarray | None) -> Mesh:
     t = len(corners)
     xy = corners.reshape(-1, 2)
     faces = np.arange(3 * t).reshape(t, 3)
+    vertex_colors = None if colors is None else np.repeat(colors, 3, axis=0)
     if thickness > 0:
         edges = np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2)
-        return _extrude(xy, faces, edges, thickness)
-    return _flat_mesh(xy, faces)
+        return _extrude(xy, faces, edges, thickness, vertex_colors)
+    return _flat_mesh(xy, faces, vertex_colors)
 
 
 def sierpinski_stages(p: SierpinskiParams, rng: np.random.Generator, ctx: Context) -> Iterator[Stage]:
@@ -541,8 +577,9 @@ def sierpinski_stages(p: SierpinskiParams, rng: np.random.Generator, ctx: Contex
     for k in range(p.iterations + 1):
         if k > 0:
             corners = sierpinski_step(corners)
+        colors = None if p.palette is None else address_colors(len(corners), 3, k, p.palette)
         info = {"iteration": k, "triangles": len(corners), "dimension": sierpinski_dimension(p)}
-        yield Stage(k, (Part("triangles", _triangle_mesh(corners, p.thickness)),), info, planar=True)
+        yield Stage(k, (Part("triangles", _triangle_mesh(corners, p.thickness, colors)),), info, planar=True)
 
 
 def sierpinski_dimension(p: SierpinskiParams) -> float:
@@ -555,6 +592,12 @@ class PyramidParams(Params):
 
     iterations: int = Field(4, ge=0, description="Iterations 0..n; iteration n has 4ⁿ tetrahedra.")
     size: float = Field(2.0, gt=0, description="Edge length of the initial tetrahedron.")
+    palette: list[RGB] | None = Field(None, description="Four RGB colors: per-vertex colors from each tetrahedron's address (None: the material's color).")
+
+    @field_validator("palette")
+    @classmethod
+    def _four_colors(cls, v: list[RGB] | None) -> list[RGB] | None:
+        return _check_palette(v, 4)
 
 
 # Outward faces of a tetrahedron with corners 0..2 on the base (counter-clockwise seen from above) and 3 the apex.
@@ -578,15 +621,16 @@ def _regular_tetrahedron(size: float) -> np.ndarray:
 
 def pyramid_stages(p: PyramidParams, rng: np.random.Generator, ctx: Context) -> Iterator[Stage]:
     """Yield iterations 0..n of the pyramid as one mesh of separate closed tetrahedra."""
-    _check_budget(4**p.iterations * 96, ctx, f"Sierpinski pyramid iteration {p.iterations} ({4**p.iterations:,} tetrahedra)")
+    _check_budget(4**p.iterations * (96 + (48 if p.palette else 0)), ctx, f"Sierpinski pyramid iteration {p.iterations} ({4**p.iterations:,} tetrahedra)")
     corners = _regular_tetrahedron(p.size)
     for k in range(p.iterations + 1):
         if k > 0:
             corners = pyramid_step(corners)
         t = len(corners)
         faces = (TETRA_FACES[None] + 4 * np.arange(t)[:, None, None]).reshape(-1, 3)
+        colors = None if p.palette is None else np.repeat(address_colors(t, 4, k, p.palette), 4, axis=0)
         info = {"iteration": k, "tetrahedra": t, "triangles": 4 * t, "dimension": pyramid_dimension(p)}
-        yield Stage(k, (Part("tetrahedra", Mesh(corners.reshape(-1, 3), faces)),), info)
+        yield Stage(k, (Part("tetrahedra", Mesh(corners.reshape(-1, 3), faces, colors=colors)),), info)
 
 
 def pyramid_dimension(p: PyramidParams) -> float:

@@ -184,6 +184,23 @@ def test_sierpinski_tiles_are_closed_prisms():
     assert enclosed_volume(mesh) == pytest.approx(math.sqrt(3) / 4 * 0.75**2 * 0.05, rel=1e-4)
 
 
+@pytest.mark.parametrize("name, copies, corners_of", [("sierpinski", 3, 3), ("sierpinski_pyramid", 4, 4)])
+def test_palette_colors_show_the_copy_each_piece_belongs_to(name, copies, corners_of):
+    """With one primary per copy, every piece is dominated by the color of the corner copy it lies in."""
+    palette = [tuple(row) for row in np.eye(4)[:copies, :3]] if copies == 3 else [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 1)]
+    stages = run(name, iterations=3, palette=palette)
+    mesh = stages[-1].parts[0].geometry
+    corners = stages[0].parts[0].geometry.vertices.astype(np.float64)[:corners_of]
+    pieces = mesh.vertices.astype(np.float64).reshape(-1, corners_of, 3).mean(axis=1)
+    colors = mesh.colors.reshape(-1, corners_of, 3)[:, 0].astype(np.float64)
+    nearest = np.argmin(np.linalg.norm(pieces[:, None] - corners[None], axis=2), axis=1)
+    closest_palette_color = np.argmin(np.linalg.norm(colors[:, None] - np.asarray(palette, dtype=np.float64)[None], axis=2), axis=1)
+    np.testing.assert_array_equal(closest_palette_color, nearest)
+    np.testing.assert_allclose(stages[1].parts[0].geometry.colors.reshape(-1, corners_of, 3)[:, 0], palette, atol=1e-6)
+    with pytest.raises(ValidationError, match="palette"):
+        F.GENERATORS[name].params(palette=palette[:2])
+
+
 def test_sierpinski_pyramid_keeps_4_to_the_n_closed_tetrahedra_of_half_the_volume():
     edge = 2.0
     v0 = edge**3 / (6 * math.sqrt(2))
@@ -323,7 +340,10 @@ def test_oversized_stages_are_refused_before_building(name, params):
 
 
 def test_budget_estimate_matches_the_built_stage():
-    for name, params in [("koch", {"iterations": 4}), ("sierpinski", {"iterations": 4}), ("sierpinski_pyramid", {"iterations": 3})]:
+    cases = [("koch", {"iterations": 4}), ("koch", {"iterations": 3, "style": "filled"}), ("koch", {"iterations": 3, "style": "filled", "depth": 0.1}),
+             ("sierpinski", {"iterations": 4}), ("sierpinski", {"iterations": 3, "thickness": 0.1, "palette": [(1, 0, 0)] * 3}),
+             ("sierpinski_pyramid", {"iterations": 3}), ("sierpinski_pyramid", {"iterations": 2, "palette": [(0, 1, 0)] * 4})]
+    for name, params in cases:
         built = run(name, **params)[-1].nbytes
         run(name, ctx=Context(max_bytes=built), **params)
         with pytest.raises(BudgetError):
