@@ -149,7 +149,7 @@ class VertexColor(Strict):
     """Per-vertex colors from the generator (terrain altitude colors, particle colors)."""
 
     type: Literal["vertex_color"]
-    roughness: float | None = Field(None, ge=0, le=1, description="None: diffuse; else rough plastic")
+    roughness: float | None = Field(None, ge=0, le=1, description="None: diffuse; else a principled BSDF this rough")
     two_sided: bool = False
 
 
@@ -294,6 +294,14 @@ def load_scene(path: str | Path) -> Scene:
     return Scene(source, config, tuple(plans))
 
 
+def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    """``base`` updated by ``override``, nested mappings merged key by key (preset + params)."""
+    merged = dict(base)
+    for key, value in override.items():
+        merged[key] = deep_merge(merged[key], value) if isinstance(value, dict) and isinstance(merged.get(key), dict) else value
+    return merged
+
+
 def _valid_object(raw: Any) -> SceneObject | None:
     try:
         return SceneObject.model_validate(raw)
@@ -320,8 +328,8 @@ def _plan_object(source: Source, animation: Animation, obj: SceneObject, i: int,
             hint = _did_you_mean(obj.preset, spec.presets)
             known = ", ".join(sorted(spec.presets)) or "none"
             raise ConfigError(f"{source.where(loc + ('preset',))}: generator {spec.name!r} has no preset {obj.preset!r}.{hint} Presets: {known}.")
-        values.update(spec.presets[obj.preset])
-    values.update(obj.params)
+        values = deep_merge({}, spec.presets[obj.preset])
+    values = deep_merge(values, obj.params)
     if spec.animated:
         fields = spec.params.model_fields
         frames = animation.frame_count

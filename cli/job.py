@@ -151,7 +151,8 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
     bar = click.progressbar(length=len(selected), label=f"{cfg.scene}: rendering", file=sys.stderr, show_eta=True, show_pos=True) if options.progress else None
     gen_start = time.perf_counter()
     try:
-        for world in iterate_scene(run, selected[-1]):
+        worlds = [reference] if reference is not None and selected == [reference.index] else iterate_scene(run, selected[-1])
+        for world in worlds:
             if world.index not in wanted:
                 continue
             generated = time.perf_counter() - gen_start

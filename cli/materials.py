@@ -13,7 +13,7 @@ ROLE_DEFAULTS: dict[str, Any] = {
     "rock": C.Diffuse(type="diffuse", color=(0.42, 0.38, 0.34)),
     "snow": C.Diffuse(type="diffuse", color=(0.92, 0.94, 0.97)),
     "smoke": C.Diffuse(type="diffuse", color=(0.35, 0.35, 0.37)),
-    "fire": C.Emissive(type="emissive", color=(1.0, 0.55, 0.2), strength=4.0),
+    "fire": C.Emissive(type="emissive", color=(1.0, 0.55, 0.2), strength=1.0),
     "cloth": C.Checker(type="checker"),
 }
 DEFAULT_SURFACE = C.Diffuse(type="diffuse", color=(0.7, 0.7, 0.7))
@@ -64,8 +64,8 @@ def bsdf_dict(material: Any, has_colors: bool) -> dict:
     elif kind == "vertex_color":
         texture = {"type": "mesh_attribute", "name": "vertex_color"} if has_colors else _rgb((0.7, 0.7, 0.7))
         bsdf = {"type": "diffuse", "reflectance": texture}
-        if material.roughness is not None:
-            bsdf = {"type": "roughplastic", "diffuse_reflectance": texture, "alpha": _alpha(material.roughness)}
+        if material.roughness is not None:  # (rough)plastic cannot take a mesh attribute in Mitsuba 3.9
+            bsdf = {"type": "principled", "base_color": texture, "roughness": float(material.roughness)}
     elif kind == "checker":
         import mitsuba as mi
 
