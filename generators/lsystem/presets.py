@@ -78,7 +78,8 @@ PRESETS: dict[str, dict[str, Any]] = {
             "C(l,w) : * -> !(w)F(l)[+(a2)$B(l*r2,w*wr)]B(l*r1,w*wr)",
         ],
         "constants": {"r1": 0.9, "r2": 0.6, "a0": 45, "a2": 45, "d": 137.5, "wr": 0.707},
-        "iterations": 10, "width_scale": 0.004, "tips": "leaf", "leaf_size": 0.12, "flower_fraction": 0.15,
+        "iterations": 10, "width_scale": 0.004, "tips": "leaf", "leaf_size": 0.14, "flower_fraction": 0.15,
+        "flower_size": 0.07,
     },
     # Figure 2.7 (b): a sympodial tree
     "abop-2.7b": {
@@ -88,7 +89,8 @@ PRESETS: dict[str, dict[str, Any]] = {
             "B(l,w) : * -> !(w)F(l)[+(a1)$B(l*r1,w*wr)][-(a2)$B(l*r2,w*wr)]",
         ],
         "constants": {"r1": 0.9, "r2": 0.7, "a1": 10, "a2": 60, "wr": 0.707},
-        "iterations": 10, "width_scale": 0.004, "tips": "leaf", "leaf_size": 0.12, "flower_fraction": 0.15,
+        "iterations": 10, "width_scale": 0.004, "tips": "leaf", "leaf_size": 0.14, "flower_fraction": 0.15,
+        "flower_size": 0.07,
     },
     # Figure 2.8 (a): a ternary tree bent by tropism
     "abop-2.8a": {
