@@ -33,6 +33,7 @@ class Springs:
     ends: np.ndarray
     kind: np.ndarray
     area: np.ndarray
+    color: np.ndarray | None = None  # groups of springs sharing no particle (grids: 12, known in advance)
 
     def counts(self) -> dict[str, int]:
         """Number of springs of each kind, keyed by the lecture's names."""
@@ -86,7 +87,11 @@ def grid_springs(rows: int, cols: int, dx: float, dy: float) -> Springs:
     ends = np.concatenate([np.stack([a.ravel(), b.ravel()], 1) for a, b, _, _ in groups]).astype(np.int64)
     kind = np.concatenate([np.full(a.size, k, np.int64) for a, _, k, _ in groups])
     area = np.concatenate([np.full(a.size, s) for a, _, _, s in groups])
-    return Springs(ends.reshape(-1, 2), kind, area)
+    row, col = idx // cols, idx % cols
+    parity = [col[:, :-1] % 2, row[:-1, :] % 2, row[:-1, :-1] % 2, row[1:, :-1] % 2,
+              (col[:, :-2] // 2) % 2, (row[:-2, :] // 2) % 2]
+    color = np.concatenate([(2 * g + p).ravel() for g, p in enumerate(parity)]).astype(np.int64)
+    return Springs(ends.reshape(-1, 2), kind, area, color)
 
 
 def mesh_sheet(vertices: np.ndarray, faces: np.ndarray, uvs: np.ndarray | None, density: float) -> Sheet:

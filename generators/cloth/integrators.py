@@ -33,18 +33,21 @@ def stable_dt(model) -> float:
 def color_springs(ends: np.ndarray, vertex_count: int) -> list[np.ndarray]:
     """Split springs into groups that share no particle, so each group updates in parallel.
 
-    Each round keeps the springs that are the lowest-numbered remaining spring at both
-    ends (a matching); deterministic, and the number of rounds stays near the maximum degree.
+    Each round keeps the springs whose fixed scrambled priority is the lowest of the remaining
+    springs at both ends (a matching, as in Luby's algorithm but deterministic); the number of
+    rounds stays near the maximum degree.
     """
+    priority = (np.arange(len(ends), dtype=np.int64) * 2654435761) % (1 << 32)  # a fixed scrambled order
     remaining = np.arange(len(ends))
     groups = []
     while len(remaining):
         a, b = ends[remaining, 0], ends[remaining, 1]
+        rank = priority[remaining]
         lowest = np.full(vertex_count, np.iinfo(np.int64).max)
-        np.minimum.at(lowest, a, remaining)
-        np.minimum.at(lowest, b, remaining)
-        chosen = (lowest[a] == remaining) & (lowest[b] == remaining)
-        groups.append(remaining[chosen])
+        np.minimum.at(lowest, a, rank)
+        np.minimum.at(lowest, b, rank)
+        chosen = (lowest[a] == rank) & (lowest[b] == rank)
+        groups.append(np.sort(remaining[chosen]))
         remaining = remaining[~chosen]
     return groups
 

@@ -46,7 +46,8 @@ def build(params: ClothParams, rng: np.random.Generator, ctx: Context) -> ClothM
     sheet, springs = _sheet_and_springs(params, ctx)
     if params.model == "mass_spring":
         wanted = np.isin(springs.kind, [SPRING_KINDS.index(t) for t in params.spring_types])
-        springs = Springs(springs.ends[wanted], springs.kind[wanted], springs.area[wanted])
+        springs = Springs(springs.ends[wanted], springs.kind[wanted], springs.area[wanted],
+                          None if springs.color is None else springs.color[wanted])
     if params.jitter > 0:
         offset = rng.normal(0.0, params.jitter, sheet.positions.shape)
         sheet = Sheet(sheet.positions + offset, sheet.faces, sheet.uvs, sheet.masses, sheet.rows, sheet.cols)

@@ -127,7 +127,7 @@ class ClothParams(Params):
     plastic_rate: float = Field(2.0, ge=0, description="1/s: creep rate of rest lengths above the yield strain")
     tear_strain: Optional[float] = Field(None, gt=0, description="springs/triangles break above this strain; the render mesh splits")
     self_collision: bool = Field(False, description="particle repulsion through a spatial hash, with a no-crossing fallback")
-    self_thickness: Optional[float] = Field(None, gt=0, description="metres between layers (default 0.6 grid spacing)")
+    self_thickness: Optional[float] = Field(None, gt=0, description="metres between layers (default: the grid spacing, dense enough that layers cannot slip between particles)")
     colliders: list[Collider] = Field(default_factory=list)
     render_subdivisions: int = Field(0, ge=0, le=2, description="Loop subdivision levels of the render mesh")
     backend: Literal["auto", "numpy", "drjit"] = Field("auto", description="drjit (LLVM) runs plain mass-spring sheets; numpy runs everything")

@@ -66,19 +66,21 @@ class Simulation:
         self.self_collision = None
         if params.self_collision:
             spacing = float(np.median(model.rest[model.structural]))
-            thickness = params.self_thickness or 0.6 * spacing
+            thickness = params.self_thickness or spacing
             self.self_collision = SelfCollision(model.sheet.positions, thickness)
-        self.limit_groups: list[np.ndarray] = []
-        if params.strain_limiting:
-            structural = np.nonzero(model.structural)[0]
-            self.limit_groups = [structural[g] for g in color_springs(model.springs.ends[structural], len(self.x))]
-        self.groups: list[np.ndarray] = []
-        if params.integrator == "xpbd":
-            self.groups = color_springs(model.springs.ends, len(self.x))
+        self.groups = self._spring_groups() if params.integrator == "xpbd" or params.strain_limiting else []
+        self.limit_groups = [g[model.structural[g]] for g in self.groups]
         self._a = np.ascontiguousarray(model.springs.ends[:, 0])
         self._b = np.ascontiguousarray(model.springs.ends[:, 1])
         self._all_alive = True
         self.fast = self._fast_path()
+
+    def _spring_groups(self) -> list[np.ndarray]:
+        """Springs in groups that share no particle: the grid's 12 known ones, else a greedy colouring."""
+        springs = self.model.springs
+        if springs.color is None:
+            return color_springs(springs.ends, len(self.x))
+        return [np.nonzero(springs.color == c)[0] for c in np.unique(springs.color)]
 
     def _fast_path(self) -> DrjitSprings | None:
         p = self.params
