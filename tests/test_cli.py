@@ -190,3 +190,13 @@ def test_unusable_llvm_falls_back_to_scalar_with_one_warning(koch: Path, tmp_pat
     assert done.returncode == 0, done.stderr
     assert done.stderr.count("warning:") == 1 and "libllvm19" in done.stderr
     assert json.loads((tmp_path / "o" / "koch-cli" / "manifest.json").read_text())["variant"] == "scalar_rgb"
+
+
+def test_check_passes_against_its_own_references_and_fails_on_a_change(koch: Path, tmp_path: Path) -> None:
+    golden = tmp_path / "golden"
+    created = run("check", koch, "--golden", golden, "--update")
+    assert created.exit_code == 0 and len(list(golden.glob("stage_*.png"))) == 4
+    assert run("check", koch, "--golden", golden).exit_code == 0
+    koch.write_text(KOCH.replace("color: [0.8, 0.9, 1.0]", "color: [0.9, 0.2, 0.1]"))
+    failed = run("check", koch, "--golden", golden)
+    assert failed.exit_code == 1 and "FAIL" in failed.output
