@@ -523,6 +523,11 @@ def fern_stages(p: FernParams, rng: np.random.Generator, ctx: Context) -> Iterat
         yield Stage(k, (Part("fronds", cloud, "leaf"),), info, planar=p.arch == 0)
 
 
+def fern_dimension(p: FernParams) -> None:
+    """None: the fern's maps are affine, not similarities, so there is no similarity dimension."""
+    return None
+
+
 FERN_PRESETS = {
     "barnsley": {},
     "curled": {"curl": 2.5, "curl_jitter": 1.0},
@@ -653,7 +658,7 @@ GENERATORS: dict[str, GeneratorSpec] = {
     ),
     "fern": GeneratorSpec(
         "fern", "Barnsley fern: the 4-map affine IFS as a point cloud", FernParams, fern_stages, _iterations, FAMILY,
-        presets=FERN_PRESETS, dimension=lambda p: None,
+        presets=FERN_PRESETS, dimension=fern_dimension,
     ),
     "sierpinski": GeneratorSpec(
         "sierpinski", "Sierpinski triangle: three copies at scale 1/2 per iteration", SierpinskiParams, sierpinski_stages,
