@@ -167,6 +167,11 @@ def test_stage_mesh_has_normals_uvs_and_subdivision():
     for mesh in (cloth0.geometry, cloth2.geometry):
         assert mesh.uvs is not None and mesh.uvs.min() >= -1e-6 and mesh.uvs.max() <= 1 + 1e-6
         assert np.allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, atol=1e-5)
+    rest = list(SPEC.stages(ClothParams(frames=1, resolution=(5, 5), render_subdivisions=2), np.random.default_rng(0),
+                            Context()))[0].parts[0].geometry
+    # Loop's boundary rules: a flat sheet stays flat, inside its rectangle, with its corners in place
+    assert np.abs(rest.vertices[:, 2]).max() == 0 and np.allclose(np.abs(rest.vertices[:, :2]).max(axis=0), 0.5)
+    assert np.all(rest.normals[:, 2] > 0.999)
 
 
 @pytest.mark.parametrize("field, value", [("density", 0.0), ("density", -1.0), ("stretch", 0.0), ("shear", -5.0),

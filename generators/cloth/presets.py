@@ -12,6 +12,8 @@ PRESETS: dict[str, dict] = {
         "resolution": [20, 30], "size": [1.5, 1.0], "center": [0.75, 1.5, 0.0], "pins": "left-edge",
         "density": 0.15, "stretch": 2000.0, "shear": 200.0, "bend": 5.0, "damping": 0.05,
         "air_density": 1.2, "drag": 1.0, "lift": 0.3, "wind": [7.0, 0.0, 1.0], "gust": 0.3, "jitter": 0.002,
+        "colliders": [{"type": "capsule", "start": [-0.03, 0.0, 0.0], "end": [-0.03, 2.1, 0.0], "radius": 0.025,
+                       "friction": 0.0, "thickness": 0.0}],
         "frames": 48,
     },
     # A square cloth dropped over a ball resting on the floor.

@@ -8,6 +8,7 @@ import trimesh
 from ..errors import BudgetError
 from ..geometry import Mesh, Part, vertex_normals
 from .params import ClothParams, Collider
+from .subdivision import loop_subdivide
 
 PLANE_SIZE = 6.0
 
@@ -28,16 +29,12 @@ def check_budget(params: ClothParams, vertex_count: int, face_count: int, max_by
 
 
 def cloth_mesh(x: np.ndarray, faces: np.ndarray, uvs: np.ndarray, subdivisions: int) -> Mesh:
-    """The render mesh of a frame: Loop subdivision smooths the positions, the UVs are split
-    linearly on the same topology (Loop would pull them off the texture's square)."""
+    """The render mesh of a frame, Loop-subdivided ``subdivisions`` times, with smooth normals."""
     v, f, uv = x, faces, uvs
-    if subdivisions and len(faces):
-        v, f = trimesh.remesh.subdivide_loop(x, faces, iterations=subdivisions)
-        uv3, flat = np.column_stack([uvs, np.zeros(len(uvs))]), faces
+    if len(faces):
         for _ in range(subdivisions):
-            uv3, flat = trimesh.remesh.subdivide(uv3, flat)
-        uv = uv3[:, :2]
-    if len(f) == 0:  # a fully torn cloth: keep one degenerate triangle so the renderer has a mesh
+            v, f, uv = loop_subdivide(v, f, uv)
+    else:  # a fully torn cloth: keep one degenerate triangle so the renderer has a mesh
         f = np.zeros((1, 3), dtype=np.int64)
     return Mesh(v, f, vertex_normals(v, f), uv)
 
