@@ -58,12 +58,13 @@ def light_dicts(lights: list, base_dir: Path) -> dict[str, dict]:
             out[key] = {"type": "directional", "direction": [float(x) for x in light.direction], "irradiance": _rgb(light.irradiance)}
         elif light.type == "sky":
             el, az = math.radians(light.elevation), math.radians(light.azimuth)
-            # sunsky is Z-up: rotate its frame so that its zenith is our +Y.
-            local_sun = [math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)]
+            # sunsky is Z-up: its frame is rotated so that its zenith is our +Y; the sun
+            # direction is given in world space (Y-up, azimuth 0 = +X, 90 = -Z).
+            world_sun = [math.cos(el) * math.cos(az), math.sin(el), -math.cos(el) * math.sin(az)]
             out[key] = {
                 "type": "sunsky",
                 "to_world": mi.ScalarTransform4f().rotate([1, 0, 0], -90),
-                "sun_direction": local_sun,
+                "sun_direction": world_sun,
                 "turbidity": light.turbidity,
                 "albedo": light.albedo,
                 "sky_scale": light.scale,

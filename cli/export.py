@@ -11,13 +11,13 @@ from typing import Any
 
 import numpy as np
 
-from natsim.generators.geometry import Curves, Instances, Mesh, Points, Stage, merge_instances
+from natsim.generators.geometry import Curves, Instances, Mesh, Points, merge_instances
 
 from . import config as C
-from .assemble import ground_shape, light_dicts, sensor_dict, write_curve_file
-from .framing import default_lights, frame, ground_height
-from .job import iterate_scene, output_dir, scene_bbox
-from .materials import GROUND, bsdf_dict, emitter_dict
+from .assemble import light_dicts, sensor_dict, write_curve_file
+from .framing import default_lights, frame
+from .job import iterate_scene, output_dir, scene_bbox, scene_ground
+from .materials import bsdf_dict, emitter_dict
 from .outputs import atomic_path
 from .pipeline import SceneRun
 from .render import activate, choose_variant
@@ -127,10 +127,10 @@ def _export_xml(scene: C.Scene, run: SceneRun, folder: Path, selected: list[int]
         shapes: dict[str, ShapeData] = {}
         for obj in cfg.objects:
             if obj.visible:
-                shapes.update(stage_shapes(obj, world.by_object[obj.name]))
-        if cfg.ground_plane is not None:
-            height, size = ground_height(cfg.ground_plane, bbox)
-            shapes["ground"] = ground_shape(height, size, cfg.ground_plane.material or GROUND)
+                shapes.update(stage_shapes(obj, world.by_object[obj.name], view.position))
+        ground = scene_ground(cfg, bbox)
+        if ground is not None:
+            shapes["ground"] = ground
         doc: dict[str, Any] = {"type": "scene", "integrator": {"type": "path", "max_depth": cfg.render.max_depth}, "sensor": sensor_dict(view, cfg.render)}
         doc.update(light_dicts(lights, scene.base_dir))
         for key, shape in shapes.items():

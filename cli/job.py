@@ -83,33 +83,36 @@ def scene_bbox(stages: list[Stage]) -> np.ndarray | None:
     return np.stack([np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)])
 
 
-def world_shapes(scene: C.SceneConfig, world: StageWorld, only: str | None, ground: ShapeData | None) -> dict[str, ShapeData]:
+def scene_ground(cfg: C.SceneConfig, bbox: np.ndarray | None) -> ShapeData | None:
+    """The config's ground plane as a shape, or None."""
+    if cfg.ground_plane is None:
+        return None
+    height, size = ground_height(cfg.ground_plane, bbox)
+    return ground_shape(height, size, cfg.ground_plane.material or GROUND)
+
+
+def world_shapes(scene: C.SceneConfig, world: StageWorld, only: str | None, ground: ShapeData | None, toward: np.ndarray | None = None) -> dict[str, ShapeData]:
+    """The shapes of stage ``world`` (of one object only, if ``only``), plus the ground."""
     shapes: dict[str, ShapeData] = {}
     for obj in scene.objects:
         if obj.visible and (only is None or obj.name == only):
-            shapes.update(stage_shapes(obj, world.by_object[obj.name]))
+            shapes.update(stage_shapes(obj, world.by_object[obj.name], toward))
     if ground is not None:
         shapes["ground"] = ground
     return shapes
 
 
 def render_passes(renderer: Renderer, shapes: dict[str, ShapeData], seed: int) -> tuple[np.ndarray, dict[str, float]]:
-    """Render with all samples in one pass when small, else average equal passes (same total spp)."""
+    """Render with all samples in one pass when small, else average equal passes (same total spp),
+    so that a large image does not need one huge wavefront."""
     s = renderer.settings
-    pixels = s.width * s.height
-    passes = max(1, -(-pixels * s.spp // MAX_SAMPLES_PER_PASS))
-    if passes == 1:
-        return renderer.render(shapes, seed)
-    per_pass = C.RenderSettings.model_validate({**s.model_dump(), "spp": max(1, s.spp // passes)})
-    original, renderer.settings = renderer.settings, per_pass
+    passes = max(1, -(-s.width * s.height * s.spp // MAX_SAMPLES_PER_PASS))
+    spp = max(1, s.spp // passes)
     total, timings = None, {"scene": 0.0, "render": 0.0}
-    try:
-        for p in range(passes):
-            image, t = renderer.render(shapes, seed * 1009 + p)
-            total = image if total is None else total + image
-            timings = {k: timings[k] + t[k] for k in timings}
-    finally:
-        renderer.settings = original
+    for p in range(passes):
+        image, t = renderer.render(shapes, seed if passes == 1 else seed * 1009 + p, spp)
+        total = image if total is None else total + image
+        timings = {k: timings[k] + t[k] for k in timings}
     return total / passes, timings
 
 
@@ -136,10 +139,7 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
     planar = bool(reference) and all(s.planar for s in reference.by_object.values())
     view = frame(cfg.camera, bbox, planar)
     lights = cfg.lights if cfg.lights is not None else default_lights(planar)
-    ground = None
-    if cfg.ground_plane is not None:
-        height, size = ground_height(cfg.ground_plane, bbox)
-        ground = ground_shape(height, size, cfg.ground_plane.material or GROUND)
+    ground = scene_ground(cfg, bbox)
     targets: list[tuple[str | None, Path]] = [(None, folder)]
     if options.each:
         targets += [(o.name, folder / o.name) for o in cfg.objects]
@@ -162,7 +162,7 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
                 if options.resume and all(f.is_file() for f in files):
                     records.append({"stage": world.index, "object": name, "skipped": True, "files": _hashes(files)})
                     continue
-                shapes = world_shapes(cfg, world, name, ground)
+                shapes = world_shapes(cfg, world, name, ground, view.position)
                 image, timing = render_passes(renderers[name], shapes, cfg.seed + world.index)
                 t_write = time.perf_counter()
                 if "exr" in cfg.render.formats:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+from collections import deque
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -91,12 +92,9 @@ class SceneRun:
             raise ParamError("", f"objects refer to each other in a cycle: {' -> '.join(self._resolving + [name])}")
         self._resolving.append(name)
         try:
-            stage = None
-            for stage in self.stages(plan):
-                pass
+            (stage,) = deque(self.stages(plan), maxlen=1)
         finally:
             self._resolving.pop()
-        assert stage is not None
         self._last[name] = stage
         return stage
 
@@ -186,8 +184,7 @@ def stage_summary(stage: Stage) -> dict[str, Any]:
     }
     if stage.time is not None:
         summary["time"] = stage.time
-    for key, value in stage.info.items():
-        summary.setdefault(key, _jsonable(value))
+    summary.update({key: _jsonable(value) for key, value in stage.info.items()})  # the generator knows best
     return summary
 
 

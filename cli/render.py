@@ -77,7 +77,7 @@ class Renderer:
     signature: dict = field(default_factory=dict)
     rebuilds: int = 0
 
-    def render(self, shapes: dict[str, ShapeData], seed: int) -> tuple[np.ndarray, dict[str, float]]:
+    def render(self, shapes: dict[str, ShapeData], seed: int, spp: int) -> tuple[np.ndarray, dict[str, float]]:
         """Linear RGB float32 (H,W,3) of the given shapes, and the seconds spent on setup and render."""
         import mitsuba as mi
 
@@ -95,7 +95,7 @@ class Renderer:
         else:
             update_scene(self.params, shapes)
         built = time.perf_counter()
-        image = mi.render(self.scene, spp=self.settings.spp, seed=seed)
+        image = mi.render(self.scene, spp=spp, seed=seed)
         pixels = np.array(image, dtype=np.float32)
         done = time.perf_counter()
         return pixels, {"scene": built - start, "render": done - built}

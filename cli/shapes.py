@@ -56,23 +56,19 @@ SPHERE_COARSE = _icosphere(0)  # 12 vertices, 20 faces
 FINE_LIMIT = 2_000  # above this many points use 20-face spheres: Embree builds ~7 µs per triangle here
 
 
-def points_to_mesh(points: Points) -> tuple[Mesh, dict[str, np.ndarray]]:
-    """Merged spheres (ellipsoids along ``axes``), with per-vertex color/emission/opacity attributes."""
-    template_v, template_f = SPHERE_FINE if points.count <= FINE_LIMIT else SPHERE_COARSE
-    n, t = points.count, len(template_v)
-    r = points.radii[:, None, None]
-    if points.axes is None:
-        offsets = r * template_v[None]
+def points_to_mesh(points: Points, toward: np.ndarray | None = None) -> tuple[Mesh, dict[str, np.ndarray]]:
+    """Merged spheres (ellipsoids along ``axes``), with per-vertex color/emission/opacity attributes.
+
+    Large round clouds seen from ``toward`` (the camera position) become camera-facing
+    quads with sphere-like normals: 2 triangles a point instead of 20 or 80, since
+    Embree's build time, not the render, dominates for many small points.
+    """
+    n = points.count
+    if toward is not None and points.axes is None and n > FINE_LIMIT:
+        vertices, normals, faces = _billboards(points, np.asarray(toward, np.float64))
     else:
-        length = np.linalg.norm(points.axes, axis=1)
-        direction = points.axes / np.maximum(length, 1e-12)[:, None]
-        along = template_v @ direction.T  # (t, n)
-        along = along.T[:, :, None]  # (n, t, 1)
-        stretch = np.maximum(length, points.radii)[:, None, None]
-        offsets = r * (template_v[None] - along * direction[:, None]) + along * direction[:, None] * stretch
-    vertices = (points.positions[:, None, :] + offsets).reshape(-1, 3)
-    normals = np.broadcast_to(template_v[None], (n, t, 3)).reshape(-1, 3) if points.axes is None else None
-    faces = (template_f[None] + (np.arange(n, dtype=np.int32) * t)[:, None, None]).reshape(-1, 3)
+        vertices, normals, faces = _spheres(points)
+    t = len(vertices) // max(n, 1)
     attributes = {}
     for name, values in (("vertex_color", points.colors), ("vertex_emission", points.emission)):
         if values is not None:
@@ -82,12 +78,52 @@ def points_to_mesh(points: Points) -> tuple[Mesh, dict[str, np.ndarray]]:
     return Mesh(vertices, faces, normals), attributes
 
 
+def _spheres(points: Points) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    template_v, template_f = SPHERE_FINE if points.count <= FINE_LIMIT else SPHERE_COARSE
+    n, t = points.count, len(template_v)
+    r = points.radii[:, None, None]
+    if points.axes is None:
+        offsets = r * template_v[None]
+    else:
+        length = np.linalg.norm(points.axes, axis=1)
+        direction = points.axes / np.maximum(length, 1e-12)[:, None]
+        along = (template_v @ direction.T).T[:, :, None]  # (n, t, 1)
+        stretch = np.maximum(length, points.radii)[:, None, None]
+        offsets = r * (template_v[None] - along * direction[:, None]) + along * direction[:, None] * stretch
+    vertices = (points.positions[:, None, :] + offsets).reshape(-1, 3)
+    normals = np.broadcast_to(template_v[None], (n, t, 3)).reshape(-1, 3) if points.axes is None else None
+    faces = (template_f[None] + (np.arange(n, dtype=np.int32) * t)[:, None, None]).reshape(-1, 3)
+    return vertices, normals, faces
+
+
+QUAD_CORNERS = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], np.float64)
+QUAD_FACES = np.array([[0, 1, 2], [0, 2, 3]], np.int32)
+
+
+def _billboards(points: Points, toward: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    p = points.positions.astype(np.float64)
+    w = toward[None] - p
+    w /= np.maximum(np.linalg.norm(w, axis=1, keepdims=True), 1e-12)
+    helper = np.where(np.abs(w[:, [1]]) < 0.95, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
+    u = np.cross(helper, w)
+    u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-12)
+    v = np.cross(w, u)
+    side = points.radii.astype(np.float64)[:, None, None] * 0.886  # quad of the disc's area
+    offsets = QUAD_CORNERS[None, :, 0, None] * u[:, None] + QUAD_CORNERS[None, :, 1, None] * v[:, None]
+    vertices = p[:, None] + side * offsets
+    normals = offsets * 0.6 + w[:, None] * 0.8  # tilted outwards: shades like a sphere
+    normals /= np.linalg.norm(normals, axis=2, keepdims=True)
+    faces = (QUAD_FACES[None] + (np.arange(len(p), dtype=np.int32) * 4)[:, None, None]).reshape(-1, 3)
+    return vertices.reshape(-1, 3), normals.reshape(-1, 3), faces
+
+
 def _part_id(obj_name: str, part_name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_]", "_", f"{obj_name}__{part_name}")
 
 
-def stage_shapes(obj: SceneObject, stage: Stage) -> dict[str, ShapeData]:
-    """The shapes of one object's (world-space) stage, keyed by a stable Mitsuba id."""
+def stage_shapes(obj: SceneObject, stage: Stage, toward: np.ndarray | None = None) -> dict[str, ShapeData]:
+    """The shapes of one object's (world-space) stage, keyed by a stable Mitsuba id;
+    ``toward`` is the camera position (large point clouds face it)."""
     roles = {p.role for p in stage.parts}
     shapes: dict[str, ShapeData] = {}
     for part in stage.parts:
@@ -96,7 +132,7 @@ def stage_shapes(obj: SceneObject, stage: Stage) -> dict[str, ShapeData]:
         if isinstance(g, Instances):
             g = merge_instances(g)
         if isinstance(g, Points):
-            g, attributes = points_to_mesh(g)
+            g, attributes = points_to_mesh(g, toward)
         if isinstance(g, Mesh):
             if g.colors is not None:
                 attributes["vertex_color"] = g.colors
