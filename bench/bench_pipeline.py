@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -70,30 +68,18 @@ def main() -> None:
     parser.add_argument("config", nargs="?", default=str(ROOT / "scenes" / "koch.yaml"))
     parser.add_argument("--stages", default="all")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--child", choices=["natsim", "mitsuba"], help=argparse.SUPPRESS)
-    parser.add_argument("--variant", default="llvm_ad_rgb", help=argparse.SUPPRESS)
     args = parser.parse_args()
     config = Path(args.config)
-    if args.child == "natsim":
-        total, renders = natsim_seconds(config, args.variant, args.stages, args.repeats)
-        print(f"{total:.4f} {statistics.fmean(renders):.4f}")
-        return
-    if args.child == "mitsuba":
-        print(f"{mitsuba_seconds(config, args.variant, args.stages, args.repeats):.4f}")
-        return
-
-    def child(kind: str, variant: str) -> list[float]:
-        cmd = [sys.executable, __file__, str(config), "--stages", args.stages, "--repeats", str(args.repeats), "--child", kind, "--variant", variant]
-        return [float(x) for x in subprocess.run(cmd, check=True, capture_output=True, text=True).stdout.split()]
-
-    print(f"scene: {config}  stages: {args.stages}  (best of {args.repeats})")
+    print(f"scene: {config}  stages: {args.stages}  (best of {args.repeats}, after one warm-up run of each)")
+    totals = {}
     for variant in ("llvm_ad_rgb", "scalar_rgb"):
-        mitsuba = child("mitsuba", variant)[0]
-        natsim, per_stage = child("natsim", variant)
-        print(f"{variant:12s} mitsuba load_dict+render {mitsuba:7.3f} s | natsim render {natsim:7.3f} s (mean render per stage {per_stage:.3f} s) | natsim/mitsuba {natsim / mitsuba:5.2f}")
-        if variant == "llvm_ad_rgb":
-            llvm = natsim
-    print(f"scalar/llvm speed-up of natsim render: {natsim / llvm:.2f}x")
+        mitsuba_seconds(config, variant, args.stages, 1)  # warm-up: kernels compiled once per process
+        natsim_seconds(config, variant, args.stages, 1)
+        mitsuba = mitsuba_seconds(config, variant, args.stages, args.repeats)
+        natsim, per_stage = natsim_seconds(config, variant, args.stages, args.repeats)
+        totals[variant] = natsim
+        print(f"{variant:12s} mitsuba load_dict+render {mitsuba:7.3f} s | natsim render {natsim:7.3f} s (mean render per stage {statistics.fmean(per_stage):.3f} s) | natsim/mitsuba {natsim / mitsuba:5.2f}")
+    print(f"scalar/llvm time of natsim render: {totals['scalar_rgb'] / totals['llvm_ad_rgb']:.2f}x")
 
 
 if __name__ == "__main__":
