@@ -86,7 +86,7 @@ def cli() -> None:
 STAGES_HELP = "Stages to render: all, last, 3, 0,2,4 or start:stop:step (default: the config's `stages`)."
 
 
-@cli.command()
+@cli.command(short_help="Render the stages of CONFIG to EXR and PNG.")
 @click.argument("config", type=click.Path(dir_okay=False))
 @click.option("--out", type=click.Path(file_okay=False), default="outputs", show_default=True, help="Output root; files go to OUT/<scene>/.")
 @click.option("--stages", "stages", default=None, help=STAGES_HELP)
@@ -115,7 +115,7 @@ def render(config: str, out: str, stages: str | None, frames: str | None, spp: i
     click.echo(f"{manifest['scene']}: {len(rendered)} image(s) rendered with {manifest['variant']} in {seconds:.2f} s -> {folder}/")
 
 
-@cli.command()
+@cli.command(short_help="Report per-stage counts without rendering.")
 @click.argument("config", type=click.Path(dir_okay=False))
 @click.option("--stages", default=None, help=STAGES_HELP)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON document (a stable interface for scripts).")
@@ -155,7 +155,7 @@ def _short(value: Any) -> str:
     return text if len(text) <= 80 else text[:77] + "..."
 
 
-@cli.command()
+@cli.command(short_help="Check CONFIG and explain every problem.")
 @click.argument("config", type=click.Path(dir_okay=False))
 @friendly
 def validate(config: str) -> None:
@@ -185,7 +185,7 @@ def presets() -> None:
                 click.echo(click.wrap_text(", ".join(spec.presets), width=100, initial_indent="      presets: ", subsequent_indent=" " * 15))
 
 
-@cli.command()
+@cli.command(short_help="Export stage geometry (PLY/OBJ/GLB) or Mitsuba XML.")
 @click.argument("config", type=click.Path(dir_okay=False))
 @click.option("--format", "fmt", type=click.Choice(["ply", "obj", "glb", "xml"]), required=True, help="Mesh format, or the scene as Mitsuba XML.")
 @click.option("--out", type=click.Path(file_okay=False), default="outputs", show_default=True, help="Output root; files go to OUT/<scene>/export/.")
@@ -199,7 +199,7 @@ def export(config: str, fmt: str, out: str, stages: str | None) -> None:
     click.echo(f"wrote {len(written)} file(s) to {written[0].parent if written else out}")
 
 
-@cli.command()
+@cli.command(short_help="Compare renders with reference images.")
 @click.argument("config", type=click.Path(dir_okay=False))
 @click.option("--golden", type=click.Path(file_okay=False), required=True, help="Folder of reference PNGs named stage_0000.png, ...")
 @click.option("--out", type=click.Path(file_okay=False), default=None, help="Where to render (default: a temporary folder).")
