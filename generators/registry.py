@@ -15,7 +15,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from .errors import ParamError
-from .geometry import Stage
+from .geometry import Mesh, Stage, merge_meshes
 
 DEFAULT_MAX_BYTES = 4 * 2**30
 
@@ -45,6 +45,18 @@ class Context:
     max_bytes: int = DEFAULT_MAX_BYTES
     base_dir: Path = Path(".")
     lookup: Callable[[str], Stage] = _no_objects
+
+    def mesh(self, key: str, name: str) -> Mesh:
+        """The triangle surface of another object (its Mesh parts merged, water planes left out),
+        for emitters and colliders; ParamError at ``key`` when there is none."""
+        try:
+            stage = self.lookup(name)
+        except KeyError:
+            raise ParamError(key, f"no object named {name!r} in the scene") from None
+        meshes = [p.geometry for p in stage.parts if isinstance(p.geometry, Mesh) and p.role != "water"]
+        if not meshes:
+            raise ParamError(key, f"object {name!r} has no triangle mesh surface")
+        return merge_meshes(meshes)
 
     def path(self, key: str, name: str) -> Path:
         """Resolve a file name given under params key ``key``; ParamError if it does not exist."""

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ParamError
-from ..geometry import Mesh, merge_meshes
+from ..geometry import Mesh
 from ..registry import Context
 from .params import Camera, Emitter, Velocity
 
@@ -55,14 +55,7 @@ def emitter_mesh(emitter: Emitter, ctx: Context) -> Mesh | None:
     if emitter.shape != "mesh":
         return None
     if emitter.object is not None:
-        try:
-            stage = ctx.lookup(emitter.object)
-        except KeyError:
-            raise ParamError("emitter.object", f"no object named {emitter.object!r} in the scene to emit from") from None
-        meshes = [p.geometry for p in stage.parts if isinstance(p.geometry, Mesh)]
-        if not meshes:
-            raise ParamError("emitter.object", f"object {emitter.object!r} has no mesh surface to emit from")
-        mesh = merge_meshes(meshes)
+        mesh = ctx.mesh("emitter.object", emitter.object)
     elif emitter.file is not None:
         import trimesh
 
