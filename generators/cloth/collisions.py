@@ -70,14 +70,12 @@ def box(center, size, velocity, moves_from: float, friction: float, thickness: f
         p = x - (c0 + offset(t))
         q = np.abs(p) - half
         outside = np.maximum(q, 0.0)
-        out_len = np.linalg.norm(outside, axis=1)
-        inside = np.minimum(q.max(axis=1), 0.0)
-        phi = out_len + inside
-        axis = np.argmax(q, axis=1)
-        n_in = np.zeros_like(p)
-        n_in[np.arange(len(p)), axis] = np.sign(p[np.arange(len(p)), axis])
-        n_out = np.sign(p) * outside / np.maximum(out_len, 1e-12)[:, None]
-        return phi, np.where((out_len > 0)[:, None], n_out, n_in)
+        out_len = np.sqrt(np.einsum("ij,ij->i", outside, outside))
+        deepest = q.max(axis=1)
+        n_out = np.copysign(outside, p) / np.maximum(out_len, 1e-12)[:, None]
+        n_in = np.where(q == deepest[:, None], np.sign(p), 0.0)  # inside: out through the nearest face(s)
+        n_in /= np.maximum(np.sqrt(np.einsum("ij,ij->i", n_in, n_in)), 1e-12)[:, None]
+        return out_len + np.minimum(deepest, 0.0), np.where((out_len > 0)[:, None], n_out, n_in)
 
     return RigidCollider(distance, speed, friction, thickness)
 

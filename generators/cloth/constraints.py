@@ -7,7 +7,8 @@ import numpy as np
 
 def strain(x: np.ndarray, ends: np.ndarray, rest: np.ndarray) -> np.ndarray:
     """Engineering strain (L - L0) / L0 of every spring."""
-    return np.linalg.norm(x[ends[:, 1]] - x[ends[:, 0]], axis=1) / rest - 1.0
+    d = np.take(x, ends[:, 1], axis=0) - np.take(x, ends[:, 0], axis=0)
+    return np.sqrt(np.einsum("ij,ij->i", d, d)) / rest - 1.0
 
 
 def limit_strain(x: np.ndarray, inv_mass: np.ndarray, ends: np.ndarray, rest: np.ndarray, alive: np.ndarray,
@@ -40,8 +41,7 @@ def limit_strain(x: np.ndarray, inv_mass: np.ndarray, ends: np.ndarray, rest: np
 def creep(x: np.ndarray, ends: np.ndarray, rest: np.ndarray, yield_strain: float, rate: float, dt: float) -> None:
     """Plasticity: rest lengths of springs strained beyond the yield creep towards the yield
     surface L / (1 + yield) at ``rate`` per second, so the cloth keeps part of its stretch."""
-    length = np.linalg.norm(x[ends[:, 1]] - x[ends[:, 0]], axis=1)
-    plastic = length / (1.0 + yield_strain)
+    plastic = (strain(x, ends, rest) + 1.0) * rest / (1.0 + yield_strain)
     over = plastic > rest
     rest[over] += np.minimum(rate * dt, 1.0) * (plastic[over] - rest[over])
 

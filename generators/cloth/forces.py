@@ -7,8 +7,13 @@ import numpy as np
 def scatter_pairs(a: np.ndarray, b: np.ndarray, force: np.ndarray, count: int) -> np.ndarray:
     """Per-vertex sum of +force at a and -force at b, by bincount (fixed order, deterministic)."""
     index = np.concatenate([a, b])
-    return np.stack([np.bincount(index, weights=np.concatenate([force[:, c], -force[:, c]]), minlength=count)
-                     for c in range(3)], axis=1)
+    signed = np.concatenate([force, -force])
+    return np.stack([np.bincount(index, weights=signed[:, c], minlength=count) for c in range(3)], axis=1)
+
+
+def gather(x: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """Rows x[index] (np.take is several times faster than fancy indexing on (N,3) arrays)."""
+    return np.take(x, index, axis=0)
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -28,12 +33,12 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def spring_forces(x: np.ndarray, v: np.ndarray, a: np.ndarray, b: np.ndarray, rest: np.ndarray,
                   k: np.ndarray, kd: np.ndarray) -> np.ndarray:
     """Hooke springs with damping along the spring on relative velocity only (free fall is not slowed)."""
-    d = x[b] - x[a]
+    d = gather(x, b) - gather(x, a)
     length = np.sqrt(dot(d, d))
-    u = d / np.maximum(length, 1e-12)[:, None]
-    closing = dot(v[b] - v[a], u)
-    magnitude = k * (length - rest) + kd * closing
-    return scatter_pairs(a, b, magnitude[:, None] * u, len(x))
+    inv_length = 1.0 / np.maximum(length, 1e-12)
+    closing = dot(gather(v, b) - gather(v, a), d) * inv_length
+    magnitude = (k * (length - rest) + kd * closing) * inv_length
+    return scatter_pairs(a, b, magnitude[:, None] * d, len(x))
 
 
 def spring_energy(x: np.ndarray, a: np.ndarray, b: np.ndarray, rest: np.ndarray, k: np.ndarray) -> float:
@@ -59,19 +64,21 @@ def aero_forces(x: np.ndarray, v: np.ndarray, faces: np.ndarray, wind: np.ndarra
     Drag -1/2 rho C_d A |u| (u.n) n pushes along the normal; lift 1/2 rho C_l A |u|^2 cos(t)
     acts across the flow in the plane of u and n (Keckeisen et al. 2004). A third goes to each corner.
     """
-    p0, p1, p2 = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
-    normal = cross(p1 - p0, p2 - p0)
+    f0, f1, f2 = faces[:, 0], faces[:, 1], faces[:, 2]
+    p0 = gather(x, f0)
+    normal = cross(gather(x, f1) - p0, gather(x, f2) - p0)
     double_area = np.sqrt(dot(normal, normal))
     n = normal / np.maximum(double_area, 1e-20)[:, None]
-    area = 0.5 * double_area
-    u = (v[faces[:, 0]] + v[faces[:, 1]] + v[faces[:, 2]]) / 3.0 - wind
+    u = (gather(v, f0) + gather(v, f1) + gather(v, f2)) * (1.0 / 3.0) - wind
     speed = np.sqrt(dot(u, u))
     un = dot(u, n)
-    force = -0.5 * density * drag * (area * speed * un)[:, None] * n
+    half_rho_area = 0.25 * density * double_area
+    force = (-drag * half_rho_area * speed * un)[:, None] * n
     across = cross(cross(n, u), u)
     across_len = np.sqrt(dot(across, across))
-    cos_t = un / np.maximum(speed, 1e-20)
-    force += (0.5 * density * lift * area * speed ** 2 * cos_t / np.maximum(across_len, 1e-20))[:, None] * across * (across_len > 1e-20)[:, None]
-    third = np.repeat(force / 3.0, 3, axis=0)
+    # lift: 1/2 rho C_l A |u|^2 cos(t) along the unit vector across the flow, cos(t) = u.n / |u|
+    lift_size = lift * half_rho_area * speed * un / np.maximum(across_len, 1e-20)
+    force += np.where(across_len > 1e-20, lift_size, 0.0)[:, None] * across
+    third = np.repeat(force * (1.0 / 3.0), 3, axis=0)
     flat = faces.ravel()
     return np.stack([np.bincount(flat, weights=third[:, c], minlength=len(x)) for c in range(3)], axis=1)

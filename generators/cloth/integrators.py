@@ -52,22 +52,46 @@ def color_springs(ends: np.ndarray, vertex_count: int) -> list[np.ndarray]:
     return groups
 
 
-def xpbd_project(p: np.ndarray, x: np.ndarray, inv_mass: np.ndarray, ends: np.ndarray, rest: np.ndarray,
-                 k: np.ndarray, kd: np.ndarray, groups: list[np.ndarray], lam: np.ndarray, dt: float) -> None:
-    """One Gauss-Seidel pass over all distance constraints with compliance 1/k and damping kd
-    (XPBD eq. 26: d_lambda = (-C - a~ lambda - gamma dC.(p - x)) / ((1 + gamma) w + a~))."""
-    for g in groups:
-        a, b = ends[g, 0], ends[g, 1]
-        d = p[a] - p[b]
-        length = np.linalg.norm(d, axis=1)
-        n = d / np.maximum(length, 1e-12)[:, None]
-        wa, wb = inv_mass[a], inv_mass[b]
-        alpha = 1.0 / (k[g] * dt * dt)
-        gamma = kd[g] / (k[g] * dt)
-        moved = np.sum(n * ((p[a] - x[a]) - (p[b] - x[b])), axis=1)
-        denom = (1.0 + gamma) * (wa + wb) + alpha
-        dl = (-(length - rest[g]) - alpha * lam[g] - gamma * moved) / np.where(denom > 0, denom, 1.0)
-        dl = np.where(wa + wb > 0, dl, 0.0)
-        lam[g] += dl
-        p[a] += (wa * dl)[:, None] * n
-        p[b] -= (wb * dl)[:, None] * n
+class XpbdSolver:
+    """Gauss-Seidel over groups of distance constraints that share no particle, with
+    compliance 1/k and damping kd (XPBD, Macklin et al. 2016, eq. 26:
+    d_lambda = (-C - a~ lambda - gamma dC.(p - x)) / ((1 + gamma) w + a~)).
+
+    Everything that does not change within a substep (ends, weights, compliances) is gathered
+    once per group; a pass is then a handful of whole-array operations per group.
+    """
+
+    def __init__(self, ends: np.ndarray, inv_mass: np.ndarray, k: np.ndarray, kd: np.ndarray,
+                 groups: list[np.ndarray], dt: float) -> None:
+        stiff = k > 0
+        k_safe = np.where(stiff, k, 1.0)
+        self.groups = []
+        for g in groups:
+            a, b = np.ascontiguousarray(ends[g, 0]), np.ascontiguousarray(ends[g, 1])
+            wa, wb = inv_mass[a], inv_mass[b]
+            alpha = 1.0 / (k_safe[g] * dt * dt)
+            gamma = kd[g] / (k_safe[g] * dt)
+            denom = (1.0 + gamma) * (wa + wb) + alpha
+            inv_denom = np.where(stiff[g] & (wa + wb > 0), 1.0 / denom, 0.0)
+            flat = (3 * np.concatenate([a, b])[:, None] + np.arange(3)).ravel()
+            self.groups.append((g, a, b, wa[:, None], wb[:, None], alpha, gamma, inv_denom, flat))
+
+    def project(self, p: np.ndarray, x: np.ndarray, rest: np.ndarray, alive: np.ndarray, iterations: int) -> None:
+        """Move predicted positions p (V,3, C-contiguous) towards the constraints, in place;
+        x are the positions at the start of the substep; dead springs (``alive`` False) are skipped."""
+        flat_p = p.reshape(-1)
+        state = []
+        for g, a, b, _, _, _, _, inv_denom, _ in self.groups:
+            start = np.take(x, a, axis=0) - np.take(x, b, axis=0)
+            state.append((rest[g], inv_denom * alive[g], start, np.zeros(len(g))))
+        for _ in range(iterations):
+            for (_, a, b, wa, wb, alpha, gamma, _, flat), (rest_g, inv_denom, start, lam) in zip(self.groups, state):
+                pa, pb = np.take(p, a, axis=0), np.take(p, b, axis=0)
+                d = pa - pb
+                length = np.sqrt(np.einsum("ij,ij->i", d, d))
+                inv_length = 1.0 / np.maximum(length, 1e-12)
+                moved = np.einsum("ij,ij->i", d, d - start) * inv_length
+                dl = (rest_g - length - alpha * lam - gamma * moved) * inv_denom
+                lam += dl
+                step = (dl * inv_length)[:, None] * d
+                flat_p[flat] = np.concatenate([pa + wa * step, pb - wb * step]).ravel()

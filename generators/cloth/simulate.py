@@ -14,7 +14,7 @@ from .elements import (bending_energy, bending_forces, build_bending, membrane_e
 from .fast import DrjitSprings, drjit_available
 from .forces import aero_forces, spring_energy, spring_forces, wind_at
 from .grid import STRUCTURAL
-from .integrators import color_springs, stable_dt, xpbd_project
+from .integrators import XpbdSolver, color_springs, stable_dt
 from .model import ClothModel
 from .params import ClothParams
 from .selfcollision import SelfCollision
@@ -73,6 +73,8 @@ class Simulation:
         self._a = np.ascontiguousarray(model.springs.ends[:, 0])
         self._b = np.ascontiguousarray(model.springs.ends[:, 1])
         self._all_alive = True
+        self.xpbd = (XpbdSolver(model.springs.ends, model.inv_mass, model.k, model.kd, self.groups, self.dt)
+                     if params.integrator == "xpbd" else None)
         self.fast = self._fast_path()
 
     def _spring_groups(self) -> list[np.ndarray]:
@@ -163,12 +165,7 @@ class Simulation:
             self.v *= math.exp(-self.params.air_damping * dt)
         p = self.x + self.v * dt
         self._move_handles(p, None, t + dt)
-        stiff = m.alive & (m.k > 0)
-        lam = np.zeros(len(m.rest))
-        k = np.where(stiff, m.k, 1.0)
-        groups = [g[stiff[g]] for g in self.groups]
-        for _ in range(self.params.iterations):
-            xpbd_project(p, self.x, m.inv_mass, m.springs.ends, m.rest, k, m.kd, groups, lam, dt)
+        self.xpbd.project(p, self.x, m.rest, m.alive, self.params.iterations)
         self.v = (p - self.x) / dt
         self.x = p
         self._after_step(t + dt, pairs)
