@@ -1,10 +1,9 @@
 """The 3-D turtle of ABOP, vectorized over the whole string.
 
 Positions, widths and counts are sums along bracket paths (:mod:`.brackets`).
-Orientations are products of rotations along paths: composed by pointer
-doubling over the rotation symbols (log2 of the path depth rounds), or, when
-the state itself steers the turtle (``$``, tropism), level by level along the
-paths, every branch at once.
+Orientations are products of rotations along paths (:mod:`.orientation`): one
+segmented quaternion scan over the string sorted by bracket level, then the
+branches' starting frames level by level; ``$`` and tropism start new stretches.
 
 Frames are ABOP's: columns H (heading), L (left), U (up), with H x L = U; the
 turtle starts at the origin heading +Y with L = +X, so ``+`` turns
@@ -16,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import orientation
 from .brackets import Brackets, last_on_path
 
 OPS = ("none", "stem", "move", "left", "right", "pitch_down", "pitch_up", "roll_left", "roll_right",
@@ -31,8 +31,6 @@ ABOP_SYMBOLS: dict[str, tuple[str, ...]] = {
     "]": ("pop",), "!": ("width",), "'": ("color",), "{": ("polygon_start",), "}": ("polygon_end",),
     ".": ("vertex",), "~": ("leaf",), "%": ("cut",),
 }
-INITIAL_FRAME = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]).T  # columns H, L, U
-UP = np.array([0.0, 1.0, 0.0])
 
 
 @dataclass(frozen=True)
@@ -76,48 +74,6 @@ class TurtleResult:
     planar: bool
 
 
-def rotation_matrices(axis: np.ndarray, degrees: np.ndarray) -> np.ndarray:
-    """ABOP's R_U, R_L, R_H (axis 0 = U, 1 = L, 2 = H) for each angle: (k,3,3), applied as frame @ R."""
-    a = np.radians(degrees)
-    c, s = np.cos(a), np.sin(a)
-    r = np.zeros((len(a), 3, 3))
-    r[:] = np.eye(3)
-    u, l, h = axis == 0, axis == 1, axis == 2
-    r[u, 0, 0], r[u, 0, 1], r[u, 1, 0], r[u, 1, 1] = c[u], s[u], -s[u], c[u]
-    r[l, 0, 0], r[l, 0, 2], r[l, 2, 0], r[l, 2, 2] = c[l], -s[l], s[l], c[l]
-    r[h, 1, 1], r[h, 1, 2], r[h, 2, 1], r[h, 2, 2] = c[h], -s[h], s[h], c[h]
-    return r
-
-
-def local_quaternions(axis: np.ndarray, degrees: np.ndarray) -> np.ndarray:
-    """The rotations of :func:`rotation_matrices` as unit quaternions (4,k): R_U(a) = Rz(-a),
-    R_L(a) = Ry(-a), R_H(a) = Rx(a) in the turtle's (H, L, U) coordinates."""
-    half = np.radians(degrees) / 2
-    sign = np.where(axis == 2, 1.0, -1.0)
-    q = np.zeros((4, len(degrees)))
-    q[0] = np.cos(half)
-    q[np.array([3, 2, 1])[axis], np.arange(len(degrees))] = sign * np.sin(half)
-    return q
-
-
-def quaternion_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton products of (4,k) quaternion stacks, component-wise (much faster than stacked matmul)."""
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return np.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw])
-
-
-def quaternion_matrices(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices (k,3,3) of (4,k) quaternions (renormalized)."""
-    w, x, y, z = q / np.linalg.norm(q, axis=0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], 1)
-
-
 def _rotation_of(ops: np.ndarray, args: np.ndarray, angle: float) -> tuple[np.ndarray, np.ndarray]:
     """Axis code and signed angle of each rotation op (an op's argument overrides the default angle)."""
     amount = np.where(np.isnan(args), angle, args)
@@ -139,36 +95,6 @@ def powers(factor: float, exponents: np.ndarray) -> np.ndarray:
     return (factor ** np.arange(int(exponents.max()) + 1, dtype=np.float64))[exponents]
 
 
-def _bend(frames: np.ndarray, tropism: np.ndarray, e: float) -> np.ndarray:
-    """ABOP tropism: rotate each frame about H x T by e |H x T| (radians)."""
-    h = frames[:, :, 0]
-    axis = np.cross(h, tropism)
-    norm = np.linalg.norm(axis, axis=1)
-    angle = e * norm
-    k = axis / np.maximum(norm, 1e-300)[:, None]
-    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
-    out = np.empty_like(frames)
-    for col in range(3):
-        v = frames[:, :, col]
-        out[:, :, col] = v * c + np.cross(k, v) * s + k * np.sum(k * v, axis=1, keepdims=True) * (1 - c)
-    keep = norm < 1e-12
-    out[keep] = frames[keep]
-    return out
-
-
-def _horizontal(frames: np.ndarray) -> np.ndarray:
-    """ABOP ``$``: roll about H so that L is horizontal (L = V x H / |V x H|, U = H x L)."""
-    h = frames[:, :, 0]
-    l = np.cross(UP, h)
-    norm = np.linalg.norm(l, axis=1)
-    ok = norm > 1e-9
-    out = frames.copy()
-    l = l[ok] / norm[ok, None]
-    out[ok, :, 1] = l
-    out[ok, :, 2] = np.cross(h[ok], l)
-    return out
-
-
 def _table(names) -> np.ndarray:
     """Lookup table over op codes: ``_table(names)[ops]`` is a fast ``isin``."""
     t = np.zeros(256, dtype=bool)
@@ -176,94 +102,35 @@ def _table(names) -> np.ndarray:
     return t
 
 
-STEERING = _table(ROTATIONS + ("horizontal",))
+ROTATING = _table(ROTATIONS)
 MOVES = _table(("stem", "move"))
 TURTLE_3D = _table(set(ROTATIONS + ("horizontal",)) - set(PLANAR_ROTATIONS))
 PLANAR = _table(PLANAR_ROTATIONS)
 POLYGON_STARTS = _table(("polygon_start", "flower_polygon_start"))
 QUERIED = _table(set(OPS) - {"none", "push", "pop", "cut", "polygon_end", "color"})
+ELEMENTS = QUERIED | _table(("push",))  # what the 3-D frames are computed at
 
 
-class Orientation:
-    """Turtle frames at the queried positions, kept compact until a subset is asked for."""
-
-    def __init__(self, theta=None, frames=None, after=None, before=None) -> None:
-        self.theta, self.event_frames, self.after_index, self.before_index = theta, frames, after, before
-
-    def frames(self, sel: np.ndarray, before: bool = False) -> np.ndarray:
-        if self.theta is not None:
-            t = np.radians(self.theta[sel])
-            c, s = np.cos(t), np.sin(t)
-            f = np.zeros((len(t), 3, 3))
-            f[:, 0, 0], f[:, 1, 0], f[:, 0, 1], f[:, 1, 1], f[:, 2, 2] = -s, c, c, s, -1.0
-            return f
-        index = (self.before_index if before else self.after_index)[sel]
-        out = self.event_frames[np.maximum(index, 0)]
-        out[index < 0] = INITIAL_FRAME
-        return out
-
-    def headings(self, sel: np.ndarray) -> np.ndarray:
-        """H before each selected op (the direction a move at that op goes)."""
-        if self.theta is not None:
-            t = np.radians(self.theta[sel])
-            return np.stack([-np.sin(t), np.cos(t), np.zeros(len(t))], axis=1)
-        return self.frames(sel, before=True)[:, :, 0]
-
-
-def _frames(q_ops: np.ndarray, q_args: np.ndarray, queries: np.ndarray, brackets: Brackets, s: TurtleSettings) -> Orientation:
-    """3-D frames: products of rotations along paths, or level by level where the state steers."""
-    steering = STEERING[q_ops]
+def _orientation(ops: np.ndarray, args: np.ndarray, queries: np.ndarray, brackets: Brackets,
+                 s: TurtleSettings, planar: bool) -> orientation.Orientation:
+    """Frames at the queries: heading angles in the plane, else quaternions along the bracket paths."""
+    if planar:
+        q_ops = ops[queries]
+        turning = np.flatnonzero(PLANAR[q_ops])
+        turns = np.zeros(len(queries))
+        turns[turning] = _rotation_of(q_ops[turning], args[queries][turning], s.angle)[1]
+        return orientation.planar(queries, turns, brackets)
+    elements = np.flatnonzero(ELEMENTS[ops])
+    e_ops = ops[elements]
+    axis, degrees = _rotation_of(e_ops, args[elements], s.angle)
+    axis[~ROTATING[e_ops]] = orientation.NO_ROTATION
+    nonlinear = np.where(e_ops == OP["horizontal"], orientation.HORIZONTAL, 0).astype(np.int8)
     if s.susceptibility > 0:
-        steering |= MOVES[q_ops]
-    count = brackets.path_count(queries, steering)  # steering ops on the path of each query
-    ev = np.flatnonzero(steering)  # events, as indices into the queries
-    count_ev = count[ev]
-    ev_ops = q_ops[ev]
-    parent = last_on_path(count_ev, ev, count_ev - 1, ev)  # strict: one fewer event on the path
-    axis, degrees = _rotation_of(ev_ops, q_args[ev], s.angle)
-    state_dependent = (ev_ops == OP["horizontal"]) | MOVES[ev_ops]
-    if not state_dependent.any():
-        acc, jump = local_quaternions(axis, degrees), parent.copy()
-        active = np.flatnonzero(jump >= 0)
-        while len(active):  # pointer doubling: acc = product of rotations from root to each event
-            acc[:, active] = quaternion_product(acc[:, jump[active]], acc[:, active])
-            jump[active] = jump[jump[active]]
-            active = active[jump[active] >= 0]
-        frames = np.matmul(INITIAL_FRAME, quaternion_matrices(acc))
-    else:
-        frames = np.empty((len(ev), 3, 3))
-        local = rotation_matrices(axis, degrees)
-        tropism = np.asarray(s.tropism, dtype=np.float64)
-        order = np.argsort(count_ev, kind="stable")
-        bounds = np.searchsorted(count_ev[order], np.arange(1, count_ev.max(initial=0) + 2))
-        for level in range(len(bounds) - 1):  # every event whose path holds `level+1` events, at once
-            sel = order[bounds[level]:bounds[level + 1]]
-            p = parent[sel]
-            base = frames[np.maximum(p, 0)]
-            base[p < 0] = INITIAL_FRAME
-            out = np.matmul(base, local[sel])
-            sd = state_dependent[sel]
-            if sd.any():
-                hz = ev_ops[sel] == OP["horizontal"]
-                out[hz] = _horizontal(base[hz])
-                bend = sd & ~hz
-                out[bend] = _bend(base[bend], tropism, s.susceptibility)
-            frames[sel] = out
-    m = np.arange(len(queries))
-    after = last_on_path(count_ev, ev, count, m)
-    before = after
-    if state_dependent.any():
-        before = after.copy()
-        before[ev] = parent  # an event's own frame comes after it; before it is its parent's
-    return Orientation(frames=frames, after=after, before=before)
-
-
-def _planar_frames(q_ops: np.ndarray, q_args: np.ndarray, queries: np.ndarray, brackets: Brackets, s: TurtleSettings) -> Orientation:
-    """Planar case (+, -, | only): the heading angle is a plain sum along the path."""
-    turning = np.flatnonzero(PLANAR[q_ops])
-    turns = np.zeros(len(q_ops))
-    turns[turning] = _rotation_of(q_ops[turning], q_args[turning], s.angle)[1]
-    return Orientation(theta=brackets.path_sum(queries, turns))
+        nonlinear[MOVES[e_ops]] = orientation.TROPISM
+    frames = orientation.spatial(elements, axis, degrees, e_ops == OP["push"], nonlinear, brackets,
+                                 np.asarray(s.tropism, dtype=np.float64), s.susceptibility)
+    is_query = QUERIED[e_ops]
+    return orientation.Orientation(table=frames.table, before=frames.before[is_query], after=frames.after[is_query])
 
 
 def interpret(ops: np.ndarray, args: np.ndarray, settings: TurtleSettings) -> TurtleResult:
@@ -279,7 +146,7 @@ def interpret(ops: np.ndarray, args: np.ndarray, settings: TurtleSettings) -> Tu
     used = np.zeros(256, dtype=bool)
     used[q_ops] = True
     planar = s.susceptibility == 0 and not (used & TURTLE_3D).any()
-    orientation = (_planar_frames if planar else _frames)(q_ops, q_args, queries, brackets, s)
+    frames = _orientation(ops, args, queries, brackets, s, planar)
 
     in_polygon = None
     if (used & POLYGON_STARTS).any():
@@ -290,7 +157,7 @@ def interpret(ops: np.ndarray, args: np.ndarray, settings: TurtleSettings) -> Tu
     moves = np.flatnonzero(is_move)
     length = np.where(np.isnan(q_args[moves]), s.step * powers(s.length_factor, q_depth[moves]), s.step * q_args[moves])
     disp = np.zeros((len(queries), 3))
-    disp[moves] = orientation.headings(moves) * length[:, None]
+    disp[moves] = frames.headings(moves) * length[:, None]
     position = brackets.path_sum(queries, disp)
 
     drawn_mask = q_ops == OP["stem"]
@@ -320,14 +187,14 @@ def interpret(ops: np.ndarray, args: np.ndarray, settings: TurtleSettings) -> Tu
     def organs(name: str):
         sel = np.flatnonzero(q_ops == OP[name])
         size = np.where(np.isnan(q_args[sel]), 1.0, q_args[sel])
-        return position[sel], orientation.frames(sel), size
+        return position[sel], frames.frames(sel), size
 
     leaf_p, leaf_f, leaf_s = organs("leaf")
     flower_p, flower_f, flower_s = organs("flower")
     vertices, faces, flower_faces, count = _polygons(ops, queries, q_ops, position, in_polygon, is_move)
     return TurtleResult(
         starts, ends, r_start, r_end, leaf_p, leaf_f, leaf_s,
-        position[tips], orientation.frames(tips), np.ones(len(tips)), flower_p, flower_f, flower_s,
+        position[tips], frames.frames(tips), np.ones(len(tips)), flower_p, flower_f, flower_s,
         vertices, faces, flower_faces, count, int(brackets.depth.max(initial=0)), bool(planar),
     )
 
