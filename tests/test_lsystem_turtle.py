@@ -10,6 +10,7 @@ from natsim.generators.lsystem import GENERATORS
 from natsim.generators.lsystem.params import LSystemParams
 from natsim.generators.lsystem.plant import OpTable, build_lsystem, settings_of
 from natsim.generators.lsystem.presets import PRESETS
+from natsim.generators.lsystem import quaternions
 from natsim.generators.lsystem.turtle import interpret
 from natsim.generators.registry import Context
 
@@ -24,10 +25,15 @@ def rot(axis: str, degrees: float) -> np.ndarray:
             "H": np.array([[1, 0, 0], [0, c, -s], [0, s, c]])}[axis]
 
 
-def reference_turtle(modules, p: LSystemParams):
-    """One symbol at a time with an explicit stack: segments (start, end) and leaf positions."""
+def reference_turtle(modules, p: LSystemParams, frames: dict | None = None):
+    """One symbol at a time with an explicit stack: segments (start, end) and leaf positions.
+
+    ``frames``, when given, receives the frames after each segment ("segments") and at each leaf ("leaves").
+    """
     frame = np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, -1]]).T  # H=+Y, L=+X, U=-Z
     pos, stack, segments, leaves = np.zeros(3), [], [], []
+    seen = frames if frames is not None else {}
+    seen.update(segments=[], leaves=[])
     turns = {"+": ("U", 1), "-": ("U", -1), "&": ("L", 1), "^": ("L", -1), "\\": ("H", 1), "/": ("H", -1)}
     tropism = np.asarray(p.tropism, float)
     depth = 0
@@ -48,6 +54,8 @@ def reference_turtle(modules, p: LSystemParams):
                     rot_k = (np.cos(ang) * np.eye(3) + np.sin(ang) * np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
                              + (1 - np.cos(ang)) * np.outer(k, k))
                     frame = rot_k @ frame
+            if symbol == "F":
+                seen["segments"].append(frame)
         elif symbol in turns:
             axis, sign = turns[symbol]
             frame = frame @ rot(axis, sign * (a if a is not None else p.angle))
@@ -66,6 +74,7 @@ def reference_turtle(modules, p: LSystemParams):
             pos, frame, depth = stack.pop()
         elif symbol == "~":
             leaves.append(pos)
+            seen["leaves"].append(frame)
     return np.array(segments).reshape(-1, 2, 3), np.array(leaves).reshape(-1, 3)
 
 
@@ -113,6 +122,58 @@ def test_random_3d_strings_match_reference():
         segments, leaves = reference_turtle(modules, p)
         np.testing.assert_allclose(result.ends, segments[:, 1], atol=1e-9)
         np.testing.assert_allclose(result.leaf_positions, leaves, atol=1e-9)
+
+
+def random_turtle_string(rng: np.random.Generator, length: int, branching: float) -> str:
+    """A balanced random string over the 3-D turtle alphabet; ``branching`` = chance of '[' (and of ']')."""
+    alphabet = list("FFFf+-&^\\/|$~")
+    out, depth = [], 0
+    for _ in range(length):
+        r = rng.random()
+        if r < branching:
+            out.append("[")
+            depth += 1
+        elif r < 2 * branching and depth:
+            out.append("]")
+            depth -= 1
+        else:
+            out.append(alphabet[rng.integers(len(alphabet))])
+    return "".join(out) + "]" * depth
+
+
+def tip_segments(text: str) -> list[int]:
+    """Indices of the F segments after which no F is drawn before their branch closes (the tips)."""
+    pending, tips, count = [[]], [], 0
+    for ch in text:
+        if ch == "F":
+            for level in pending:
+                level.clear()
+            pending[-1].append(count)
+            count += 1
+        elif ch == "[":
+            pending.append([])
+        elif ch == "]":
+            tips += pending.pop()
+    return sorted(tips + [i for level in pending for i in level])
+
+
+@pytest.mark.parametrize("length,branching", [(3000, 0.0), (3000, 0.02), (2000, 0.3)])
+def test_frames_match_reference(length, branching):
+    """Leaf frames, and the frames at the tips (after tropism bent them), on long unbranched strings
+    (many scan blocks), sparse and dense branching."""
+    rng = np.random.default_rng(length + int(100 * branching))
+    for susceptibility in (0.0, 0.15):
+        params = {"axiom": random_turtle_string(rng, length, branching), "angle": 27.0,
+                  "susceptibility": susceptibility, "length_factor": 0.95}
+        p, modules, result = derive(params, 0)
+        frames: dict = {}
+        segments, _ = reference_turtle(modules, p, frames)
+        np.testing.assert_allclose(result.ends, segments[:, 1], atol=1e-9 * np.abs(segments).max())
+        np.testing.assert_allclose(result.leaf_frames, np.array(frames["leaves"]).reshape(-1, 3, 3), atol=1e-9)
+        tips = tip_segments(params["axiom"])
+        np.testing.assert_allclose(result.tip_positions, segments[tips, 1], atol=1e-9 * np.abs(segments).max())
+        assert len(tips) > 0
+        np.testing.assert_allclose(result.tip_frames, np.array(frames["segments"])[tips], atol=1e-9)
 
 
 def integer_bbox(text: str, drawing: str) -> tuple[np.ndarray, np.ndarray]:
@@ -220,3 +281,17 @@ def test_stage_parts_and_roles():
     assert roles == {"stem", "leaf", "flower"}
     assert last.info["polygons"] > 0 and not last.planar
     assert all(s.index == k for k, s in enumerate(stages))
+
+
+@pytest.mark.parametrize("count,restart", [(1, 0.0), (31, 0.1), (33, 0.0), (1025, 0.0), (5000, 0.01), (5000, 0.5)])
+def test_segmented_prefix_product_matches_sequential(count, restart):
+    rng = np.random.default_rng(count)
+    q = rng.normal(size=(4, count))
+    q /= np.linalg.norm(q, axis=0)
+    starts = rng.random(count) < restart
+    starts[0] = True
+    expected = q.copy()
+    for j in range(1, count):
+        if not starts[j]:
+            expected[:, j] = quaternions.product(expected[:, j - 1:j], q[:, j:j + 1])[:, 0]
+    np.testing.assert_allclose(quaternions.segmented_prefix_product(q, starts), expected, atol=1e-12)
