@@ -16,15 +16,17 @@ PRESETS: dict[str, dict] = {
                        "friction": 0.0, "thickness": 0.0}],
         "frames": 48,
     },
-    # A square cloth dropped over a ball resting on the floor.
+    # A square cloth dropped over a ball resting on the floor (the floor plane does not render:
+    # scenes draw their own ground at y = 0). XPBD: 13 substeps a frame instead of ~150 explicit ones.
     "drape": {
         "resolution": [30, 30], "size": [1.4, 1.4], "orientation": "horizontal", "center": [0.0, 0.9, 0.0],
-        "pins": "none", "bend": 5.0, "damping": 0.1,
+        "pins": "none", "bend": 5.0, "damping": 0.1, "integrator": "xpbd", "iterations": 6,
         "colliders": [
             {"type": "sphere", "center": [0.0, 0.35, 0.0], "radius": 0.35, "friction": 0.5, "thickness": 0.01},
-            {"type": "plane", "point": [0.0, 0.0, 0.0], "normal": [0.0, 1.0, 0.0], "friction": 0.6, "thickness": 0.005},
+            {"type": "plane", "point": [0.0, 0.0, 0.0], "normal": [0.0, 1.0, 0.0], "friction": 0.6, "thickness": 0.005,
+             "render": False},
         ],
-        "jitter": 0.001, "frames": 60,
+        "jitter": 0.001, "frames": 48,
     },
     # A tablecloth settling on a table: friction holds it, the corners hang down.
     "tablecloth": {
