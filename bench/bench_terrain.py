@@ -1,4 +1,4 @@
-"""Terrain benchmarks: diamond-square 4097², spectral fBm 4096², a 1025² terrain stage, erosion steps.
+"""Terrain benchmarks: diamond-square 4097², spectral fBm 4096², a 1025² terrain stage, erosion steps and droplets.
 
 Prints best-of-3 wall times, peak traced memory relative to the output, and the ratio to the
 floor of writing the output once (np.full over a fresh array of the same size), measured in the same run.
@@ -13,6 +13,7 @@ import numpy as np
 
 from natsim.generators.registry import Context, all_generators
 from natsim.generators.terrain import heightfield
+from natsim.generators.terrain.droplets import erode_droplets
 from natsim.generators.terrain.erosion import Erosion, HydraulicState, hydraulic_step, thermal_step
 
 
@@ -72,6 +73,10 @@ def main() -> None:
     state, p = HydraulicState(h.shape), Erosion(type="hydraulic")
     t, _ = best_of(lambda: hydraulic_step(h, state, cell, p))
     print(f"hydraulic erosion 513²: {t * 1e3:.1f} ms/step")
+    h257 = h[::2, ::2] / (2 * cell)
+    drops = Erosion(type="droplets", lifetime=60, evaporation=0.05, inertia=0.2)
+    t, _ = best_of(lambda: erode_droplets(h257, np.random.default_rng(0), 20000, drops, h257.size // 32))
+    print(f"droplet erosion 257²: {20000 * drops.lifetime / t / 1e6:.2f} M droplet-steps/s (20 000 drops in {t:.2f} s)")
 
 
 if __name__ == "__main__":

@@ -1,21 +1,24 @@
 # Erosion as a post-pass: a diamond-square heightfield (stages 0..7 = levels, grid 2^k + 1),
-# then 4 stages of hydraulic erosion (rain, pipe-model water flow, sediment pick-up and
-# deposition; mass is conserved), 150 time steps each.
+# then 4 stages of droplet erosion (Beyer 2015): 40 000 rain drops per stage run downhill
+# with inertia, pick up sediment on steep descents up to their capacity and drop it where
+# they slow down, climb or die. Gullies cut into the slopes, fans of sediment fill the
+# valley floors; terrain mass is conserved (info key mass_change).
 #   natsim render scenes/terrain-erosion.yaml
 scene: terrain-erosion
 seed: 5
 render: {width: 320, height: 240, spp: 16, exposure: 1.0}
-camera: {position: [8, 5, 8], look_at: [0, 0.4, 0], fov: 42}
-lights: [{type: sky, elevation: 25, azimuth: 140}]
+camera: {position: [10, 7.5, 11], look_at: [0, 0.2, 0], fov: 40}
+lights: [{type: sky, elevation: 18, azimuth: 120}]
 ground: {material: {type: diffuse, color: [0.30, 0.28, 0.24]}}
 objects:
   - name: valley
-    generator: diamond_square
+    generator: fbm
     params:
-      grid: 129
-      hurst: 0.8
-      height: 1.8
+      grid: 257
+      hurst: 1.0
+      height: 1.5
       skirt: 0.3
-      erosion: {type: hydraulic, iterations: 4, steps: 200}
+      palette: {erosion_depth: 0.05}   # metres of cut or fill that show full scour / silt colour
+      erosion: {type: droplets, iterations: 4, droplets: 60000, lifetime: 60, evaporation: 0.05, inertia: 0.2}
     material: {type: vertex_color}
-stages: [7, 9, 11]
+stages: [8, 9, 12]

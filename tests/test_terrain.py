@@ -97,6 +97,7 @@ def test_triangles_from_a_mesh_file(tmp_path):
 @pytest.mark.parametrize("name,params", [
     ("midpoint_1d", {}), ("midpoint", {}), ("triangles", {"iterations": 4}),
     ("diamond_square", {"grid": 65}), ("fbm", {"grid": 65, "erosion": {"iterations": 1, "steps": 5}}),
+    ("diamond_square", {"grid": 33, "erosion": {"type": "droplets", "iterations": 1, "droplets": 300}}),
 ])
 def test_same_seed_same_bytes(name, params):
     surfaces = lambda seed: [s.parts[0].geometry for s in stages(name, seed, **params)]
@@ -213,19 +214,41 @@ def test_heightfield_mesh_is_centred_up_and_normals_smooth():
 # ---------------------------------------------------------------- erosion
 
 
-@pytest.mark.parametrize("kind", ["thermal", "hydraulic"])
-def test_erosion_conserves_mass_and_stays_finite(kind):
+@pytest.mark.parametrize("kind", ["thermal", "hydraulic", "droplets"])
+def test_erosion_conserves_mass_moves_it_downhill_and_stays_finite(kind):
     h = heightfield.fbm_level(heightfield.fbm_spectrum(6, 0.8, np.random.default_rng(4)), 6).astype(np.float64)
     h = (h - h.min()) / (h.max() - h.min()) * 2.0
     cell = 5.0 / 64
     mass = h.sum()
     steep = lambda g: np.maximum(np.abs(np.diff(g, axis=0)) - np.tan(np.radians(30)) * cell, 0).sum()
-    for eroded, sediment in erode(h, cell, Erosion(type=kind, iterations=3, steps=40)):
+    p = Erosion(type=kind, iterations=3, steps=40, droplets=2000)
+    for eroded, sediment in erode(h, cell, p, np.random.default_rng(0)):
         assert np.isfinite(eroded).all()
         assert abs(eroded.sum() + sediment - mass) < 0.01 * mass
     assert not np.array_equal(eroded, h)
+    # moving material from high to low ground lowers the potential energy, proportional to sum h²/2
+    assert (eroded**2).sum() < (h**2).sum()
     if kind == "thermal":
         assert steep(eroded) < 0.5 * steep(h)  # the drops beyond the talus angle slump
+
+
+def test_droplets_cut_a_channel_down_a_slope_and_fill_the_basin():
+    """Rain on a tilted plane draining into a pit: the slope loses material, the pit gains it (Beyer 2015)."""
+    n = 65
+    z, x = np.mgrid[0:n, 0:n].astype(np.float64)
+    h = 0.3 * z + 0.02 * np.abs(x - n // 2)  # falls towards row 0 and the centre line
+    h[:8] = h[8]  # flat floor at the foot: water slows down, sediment settles
+    before = h.copy()
+    eroded, sediment = next(erode(h, 1.0, Erosion(type="droplets", iterations=1, droplets=4000), np.random.default_rng(1)))
+    change = eroded - before
+    assert sediment == 0 and abs(change.sum()) < 1e-9 * before.sum()
+    assert change[12:].sum() < 0 < change[:8].sum()
+
+
+def test_droplets_are_deterministic_by_seed():
+    h = heightfield.fbm_level(heightfield.fbm_spectrum(6, 0.8, np.random.default_rng(4)), 6).astype(np.float64)
+    run = lambda seed: next(erode(h, 0.1, Erosion(type="droplets", iterations=1, droplets=500), np.random.default_rng(seed)))[0]
+    assert run(3).tobytes() == run(3).tobytes() != run(4).tobytes()
 
 
 def test_erosion_stages_follow_refinement():

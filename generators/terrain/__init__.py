@@ -61,7 +61,9 @@ GENERATORS: dict[str, GeneratorSpec] = {
         presets={
             "alps": {"hurst": 0.85, "ridged": True, "height": 3.0},
             "archipelago": {"hurst": 0.75, "sea_level": 0.5},
-            "eroded": {"grid": 257, "erosion": {"type": "hydraulic", "iterations": 4, "steps": 100}},
+            "eroded": {"grid": 257, "hurst": 1.0, "height": 1.5,
+                       "erosion": {"type": "droplets", "iterations": 4, "droplets": 60000, "lifetime": 60,
+                                   "evaporation": 0.05, "inertia": 0.2}},
         },
         dimension=lambda p: 3.0 - p.hurst,
     ),

@@ -3,7 +3,8 @@
 Thermal erosion after Musgrave, Kolb & Mace (1989): material above the talus angle
 slides to lower neighbours. Hydraulic erosion is the virtual-pipe shallow-water model of
 Mei, Decaudin & Hu (2007) with sediment carried conservatively with the water flux
-(instead of their semi-Lagrangian advection, which does not conserve mass).
+(instead of their semi-Lagrangian advection, which does not conserve mass). Droplet erosion
+(Beyer 2015, see droplets.py) carves the gullies and valleys the grid model only hints at.
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from pydantic import Field
 
 from ..errors import SimulationError
 from ..registry import Params
+from .droplets import erode_droplets
 
 # (row offset, col offset) of the four neighbours: north, south, west, east
 _SHIFTS = ((-1, 0), (1, 0), (0, -1), (0, 1))
@@ -22,16 +24,26 @@ _SHIFTS = ((-1, 0), (1, 0), (0, -1), (0, 1))
 class Erosion(Params):
     """Erosion after the refinement stages: each iteration is one extra stage of ``steps`` time steps."""
 
-    type: Literal["thermal", "hydraulic"] = Field("thermal", description="talus-angle slumping or rain and rivers")
+    type: Literal["thermal", "hydraulic", "droplets"] = Field(
+        "thermal", description="talus-angle slumping, grid rain and rivers (pipe model), or rain droplets (Beyer 2015)")
     iterations: int = Field(4, ge=0, description="erosion stages after the last refinement stage")
-    steps: int = Field(50, ge=1, description="time steps per erosion stage")
+    steps: int = Field(50, ge=1, description="thermal, hydraulic: time steps per erosion stage")
     talus: float = Field(30.0, gt=0, lt=90, description="thermal: angle of repose in degrees")
     rate: float = Field(0.5, gt=0, le=0.5, description="thermal: fraction of the excess moved per step (Musgrave's c)")
     rain: float = Field(0.002, ge=0, description="hydraulic: water added per step, metres")
     capacity: float = Field(0.05, gt=0, description="hydraulic: sediment carried per metre of water flux and unit slope (K_c)")
     dissolve: float = Field(0.02, gt=0, le=1, description="hydraulic: fraction of the capacity deficit eroded per step (K_s)")
     deposit: float = Field(0.1, gt=0, le=1, description="hydraulic: fraction of the capacity excess deposited per step (K_d)")
-    evaporation: float = Field(0.02, ge=0, lt=1, description="hydraulic: fraction of the water evaporated per step (K_e)")
+    evaporation: float = Field(0.02, ge=0, lt=1, description="hydraulic, droplets: fraction of the water evaporated per step")
+    droplets: int = Field(20000, ge=1, description="droplets: rain drops per erosion stage")
+    lifetime: int = Field(40, ge=1, description="droplets: most steps (one cell each) a drop runs")
+    inertia: float = Field(0.05, ge=0, lt=1, description="droplets: how much a drop keeps its direction (0: follows the gradient)")
+    carry: float = Field(4.0, gt=0, description="droplets: sediment capacity factor K in max(−Δh, min_slope)·speed·water·K")
+    min_slope: float = Field(0.01, ge=0, description="droplets: least slope in the capacity (drops on flats still carry)")
+    erode_speed: float = Field(0.3, gt=0, le=1, description="droplets: fraction of the free capacity taken from the ground per step")
+    deposit_speed: float = Field(0.3, gt=0, le=1, description="droplets: fraction of the excess sediment dropped per step")
+    gravity: float = Field(4.0, gt=0, description="droplets: speed² gained per unit of height lost")
+    radius: float = Field(3.0, ge=1, le=8, description="droplets: radius in cells of the erosion brush")
 
 
 def _pair(shape: tuple[int, int], dr: int, dc: int) -> tuple[tuple[slice, slice], tuple[slice, slice]]:
@@ -113,16 +125,22 @@ def hydraulic_step(h: np.ndarray, state: HydraulicState, cell: float, p: Erosion
     w *= 1.0 - p.evaporation
 
 
-def erode(heights: np.ndarray, cell: float, p: Erosion):
+def erode(heights: np.ndarray, cell: float, p: Erosion, rng: np.random.Generator):
     """Yield the eroded heightfield (float64, world units) after each of ``p.iterations`` stages,
-    together with the mass still suspended as sediment."""
+    together with the mass still suspended as sediment (droplets start from ``rng``)."""
     h = np.array(heights, dtype=np.float64)
     state = HydraulicState(h.shape) if p.type == "hydraulic" else None
+    batch = max(256, h.size // 32)  # drops running at once: sparse enough that few share a cell
     for _ in range(p.iterations):
-        for _ in range(p.steps):
-            if state is None:
+        if p.type == "droplets":
+            h /= cell  # droplets work in cell units: slopes and speeds do not depend on the grid spacing
+            erode_droplets(h, rng, p.droplets, p, batch)
+            h *= cell
+        elif state is None:
+            for _ in range(p.steps):
                 thermal_step(h, cell, p.talus, p.rate)
-            else:
+        else:
+            for _ in range(p.steps):
                 hydraulic_step(h, state, cell, p)
         if not np.isfinite(h).all():
             raise SimulationError(f"{p.type} erosion became unstable (NaN/Inf); lower erosion.rate or erosion.rain")

@@ -117,15 +117,16 @@ def _check_budget(p: HeightfieldParams, ctx: Context) -> None:
                           f"{ctx.max_bytes / 2**30:.1f} GiB; use a grid of {(p.grid - 1) // 2 + 1}")
 
 
-def _heightfield_stages(p: HeightfieldParams, levels: Iterator[np.ndarray], final: np.ndarray) -> Iterator[Stage]:
+def _heightfield_stages(p: HeightfieldParams, levels: Iterator[np.ndarray], final: np.ndarray,
+                        rng: np.random.Generator) -> Iterator[Stage]:
     """Scale every level by the finest level's range to [0, height], mesh it, then erode the finest."""
     lo, hi = float(final.min()), float(final.max())
     scale = p.height / max(hi - lo, 1e-30)
     half = p.size / 2
     water = None if p.sea_level is None else water_part((-half, half), (-half, half), p.sea_level * p.height)
 
-    def stage(index: int, heights: np.ndarray, info: dict) -> Stage:
-        mesh = heightfield_mesh(heights, p.size, (0.0, p.height), p.palette, p.sea_level)
+    def stage(index: int, heights: np.ndarray, info: dict, change: np.ndarray | None = None) -> Stage:
+        mesh = heightfield_mesh(heights, p.size, (0.0, p.height), p.palette, p.sea_level, change)
         info |= {"grid": heights.shape[0], "vertices": len(mesh.vertices), "faces": len(mesh.faces),
                  "min_y": float(heights.min()), "max_y": float(heights.max())}
         parts = [Part("terrain", mesh)]
@@ -143,10 +144,11 @@ def _heightfield_stages(p: HeightfieldParams, levels: Iterator[np.ndarray], fina
     world = (final.astype(np.float64) - lo) * scale
     cell = p.size / (p.grid - 1)
     mass = float(world.sum())
-    for i, (eroded, sediment) in enumerate(erode(world, cell, p.erosion), start=1):
-        info = {"erosion": p.erosion.type, "erosion_steps": i * p.erosion.steps,
+    for i, (eroded, sediment) in enumerate(erode(world, cell, p.erosion, rng), start=1):
+        done = {"droplets": i * p.erosion.droplets} if p.erosion.type == "droplets" else {"erosion_steps": i * p.erosion.steps}
+        info = {"erosion": p.erosion.type, **done,
                 "mass_change": (float(eroded.sum()) + sediment - mass) / mass, "suspended": sediment * cell * cell}
-        yield stage(k + i, eroded.astype(FLOAT), info)
+        yield stage(k + i, eroded.astype(FLOAT), info, eroded - world)
 
 
 def diamond_square_stages(p: DiamondSquareParams, rng: np.random.Generator, ctx: Context) -> Iterator[Stage]:
@@ -154,7 +156,7 @@ def diamond_square_stages(p: DiamondSquareParams, rng: np.random.Generator, ctx:
     _check_budget(p, ctx)
     levels = levels_of(p.grid)
     final = heightfield.diamond_square(levels, p.hurst, rng, p.periodic, p.noise == "gaussian")
-    return _heightfield_stages(p, heightfield.refinement_levels(final, levels), final)
+    return _heightfield_stages(p, heightfield.refinement_levels(final, levels), final, rng)
 
 
 def _ridge(field: np.ndarray, ridged: bool) -> np.ndarray:
@@ -168,7 +170,7 @@ def fbm_stages(p: FbmParams, rng: np.random.Generator, ctx: Context) -> Iterator
     spectrum = heightfield.fbm_spectrum(levels, p.hurst, rng, p.noise == "gaussian")
     final = _ridge(heightfield.fbm_level(spectrum, levels), p.ridged)
     coarse = (_ridge(heightfield.fbm_level(spectrum, k), p.ridged) for k in range(levels))
-    return _heightfield_stages(p, _chain(coarse, final), final)
+    return _heightfield_stages(p, _chain(coarse, final), final, rng)
 
 
 def _chain(coarse: Iterator[np.ndarray], final: np.ndarray) -> Iterator[np.ndarray]:

@@ -29,6 +29,9 @@ class Palette(Params):
     snow_line: float = Field(0.70, ge=0, le=1, description="altitude above which snow settles")
     rock_slope: float = Field(35.0, gt=0, lt=90, description="slope in degrees above which rock shows through")
     snow_slope: float = Field(50.0, gt=0, lt=90, description="slope in degrees above which snow slides off")
+    sediment: RGB = Field((0.55, 0.45, 0.33), description="erosion: silt and gravel where sediment settled")
+    scour: RGB = Field((0.30, 0.26, 0.23), description="erosion: wet bare rock where the water cut in")
+    erosion_depth: float = Field(0.01, gt=0, description="erosion: change in metres that shows the full sediment/scour colour")
 
 
 def _smoothstep(lo: float, hi: float, x: np.ndarray) -> np.ndarray:
@@ -40,8 +43,10 @@ def _mix(a: np.ndarray, b: RGB, w: np.ndarray) -> np.ndarray:
     return a + (np.asarray(b, np.float32) - a) * w[:, None]
 
 
-def terrain_colors(altitude: np.ndarray, up: np.ndarray, palette: Palette, sea_level: float | None) -> np.ndarray:
-    """Per-vertex RGB from altitude (fraction of the range) and the y component of the unit normal."""
+def terrain_colors(altitude: np.ndarray, up: np.ndarray, palette: Palette, sea_level: float | None,
+                   change: np.ndarray | None = None) -> np.ndarray:
+    """Per-vertex RGB from altitude (fraction of the range) and the y component of the unit normal;
+    ``change`` (metres, erosion < 0 < deposition) tints gullies as scoured rock and fans as sediment."""
     t = np.asarray(altitude, np.float32).reshape(-1)
     slope = np.degrees(np.arccos(np.clip(np.asarray(up, np.float32).reshape(-1), -1.0, 1.0)))
     low = 0.0 if sea_level is None else sea_level
@@ -54,6 +59,10 @@ def terrain_colors(altitude: np.ndarray, up: np.ndarray, palette: Palette, sea_l
         colors = _mix(colors, palette.sand, beach * (1.0 - _smoothstep(25, 40, slope)))
     snow = _smoothstep(palette.snow_line - 0.03, palette.snow_line + 0.05, t)
     snow *= 1.0 - _smoothstep(palette.snow_slope - 10, palette.snow_slope + 5, slope)
+    if change is not None:
+        c = np.asarray(change, np.float32).reshape(-1) / np.float32(palette.erosion_depth)
+        colors = _mix(colors, palette.sediment, _smoothstep(0.1, 1.0, c))
+        colors = _mix(colors, palette.scour, _smoothstep(0.1, 1.0, -c))
     return np.clip(_mix(colors, palette.snow, snow), 0.0, 1.0).astype(FLOAT)
 
 
@@ -71,12 +80,14 @@ def grid_faces(rows: int, cols: int) -> np.ndarray:
 
 
 def heightfield_mesh(
-    heights: np.ndarray, size: float, height_range: tuple[float, float], palette: Palette, sea_level: float | None
+    heights: np.ndarray, size: float, height_range: tuple[float, float], palette: Palette, sea_level: float | None,
+    change: np.ndarray | None = None,
 ) -> Mesh:
     """A (rows, cols) grid of world heights -> Mesh with analytic smooth normals, UVs and vertex colours.
 
     Row i runs along +Z, column j along +X; the grid spans ``size`` in X (Z keeps the aspect).
-    ``height_range`` (lo, hi) maps altitudes to [0, 1] for the palette.
+    ``height_range`` (lo, hi) maps altitudes to [0, 1] for the palette; ``change`` is the erosion
+    (< 0) and deposition (> 0) per sample, for the palette's sediment and scour colours.
     """
     h = np.asarray(heights, dtype=np.float32)
     rows, cols = h.shape
@@ -98,7 +109,7 @@ def heightfield_mesh(
     uvs[..., 1] = np.linspace(0.0, 1.0, rows, dtype=np.float32)[:, None]
     lo, hi = height_range
     altitude = (h - lo) / max(hi - lo, 1e-12)
-    colors = terrain_colors(altitude, normals[..., 1], palette, sea_level)
+    colors = terrain_colors(altitude, normals[..., 1], palette, sea_level, change)
     return Mesh(vertices.reshape(-1, 3), grid_faces(rows, cols), normals.reshape(-1, 3), uvs.reshape(-1, 2), colors)
 
 
