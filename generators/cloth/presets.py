@@ -28,15 +28,17 @@ PRESETS: dict[str, dict] = {
         ],
         "jitter": 0.001, "frames": 48,
     },
-    # A tablecloth settling on a table: friction holds it, the corners hang down.
+    # A tablecloth settling on a table: friction holds it, the corners hang down (XPBD; the floor
+    # plane does not render).
     "tablecloth": {
         "resolution": [32, 32], "size": [1.6, 1.6], "orientation": "horizontal", "center": [0.0, 0.86, 0.0],
-        "pins": "none", "bend": 8.0, "damping": 0.1,
+        "pins": "none", "bend": 8.0, "damping": 0.1, "integrator": "xpbd", "iterations": 6,
         "colliders": [
-            {"type": "box", "center": [0.0, 0.4, 0.0], "size": [1.0, 0.8, 1.0], "friction": 0.6, "thickness": 0.008},
-            {"type": "plane", "point": [0.0, 0.0, 0.0], "normal": [0.0, 1.0, 0.0], "friction": 0.6, "thickness": 0.005},
+            {"type": "box", "center": [0.0, 0.4, 0.0], "size": [1.0, 0.8, 1.0], "friction": 0.6, "thickness": 0.015},
+            {"type": "plane", "point": [0.0, 0.0, 0.0], "normal": [0.0, 1.0, 0.0], "friction": 0.6, "thickness": 0.005,
+             "render": False},
         ],
-        "frames": 60,
+        "jitter": 0.001, "frames": 48,
     },
     # A curtain hung by its top edge, torn by a ball shot through it.
     "curtain-tear": {

@@ -61,9 +61,10 @@ def _shape(c: Collider, given, centre: np.ndarray) -> tuple[np.ndarray, np.ndarr
     if c.type == "sphere":
         m = trimesh.creation.icosphere(subdivisions=3, radius=c.radius)
         return m.vertices + np.asarray(c.center), m.faces
-    if c.type == "box":
+    if c.type == "box":  # unwelded corners, so the smooth vertex normals are the flat face normals
         m = trimesh.creation.box(extents=c.size)
-        return m.vertices + np.asarray(c.center), m.faces
+        corners = (m.vertices + np.asarray(c.center))[m.faces].reshape(-1, 3)
+        return corners, np.arange(len(corners)).reshape(-1, 3)
     if c.type == "capsule":
         a, b = np.asarray(c.start, dtype=float), np.asarray(c.end, dtype=float)
         m = trimesh.creation.capsule(height=float(np.linalg.norm(b - a)), radius=c.radius, count=[24, 24])
