@@ -2,8 +2,9 @@
 
 The turtle state at a symbol depends only on the symbols on its *path* (those
 before it that are not inside a branch already closed). Sums along paths are
-computed in O(n) as ``cumsum(v) - cumsum(v attributed to the pop that closes
-its branch)``: once a branch is closed, everything in it drops out.
+``cumsum(v)`` minus what the branches closed so far hold at their own level; a
+branch's own-level sum is its whole sum (two lookups in ``cumsum(v)``) less its
+children's, so the work per symbol is a cumsum and one monotone gather.
 """
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ class Brackets:
     """For every position: bracket depth after it, its innermost enclosing push, and the pop closing it.
 
     ``enclosing[i]`` is -1 and ``closing[i]`` is n for positions outside every branch;
-    ``pops_before[i]`` counts pops at positions < i (length n + 1).
+    ``pops_before[i]`` counts pops at positions < i (length n + 1). Branches, by level:
+    ``push_at``/``pop_at`` their brackets, ``parent`` the index of the enclosing branch (-1 at the root).
     """
 
     n: int
@@ -30,6 +32,9 @@ class Brackets:
     enclosing: np.ndarray
     closing: np.ndarray
     pops_before: np.ndarray
+    push_at: np.ndarray
+    pop_at: np.ndarray
+    parent: np.ndarray
 
     @classmethod
     def build(cls, is_push: np.ndarray, is_pop: np.ndarray) -> "Brackets":
@@ -48,38 +53,58 @@ class Brackets:
         bounds = np.searchsorted(push_level, np.arange(push_level.max() + 2 if len(pushes) else 1))
         for d in range(2, len(bounds) - 1):
             here, up = slice(bounds[d], bounds[d + 1]), slice(bounds[d - 1], bounds[d])
-            parent[here] = pushes[up][np.searchsorted(pushes[up], pushes[here]) - 1]
+            parent[here] = bounds[d - 1] + np.searchsorted(pushes[up], pushes[here]) - 1
         match_pop = np.full(n + 1, n, dtype=np.int64)
         match_pop[pushes] = pops
         seen = np.full(len(brackets), -1, dtype=np.int64)  # what a position after each bracket is enclosed by
         seen[order[0::2]] = pushes
-        seen[order[1::2]] = parent
+        seen[order[1::2]] = np.where(parent >= 0, pushes[np.maximum(parent, 0)] if len(pushes) else -1, -1)
         rank = np.cumsum(is_bracket, dtype=np.int32) - 1  # index of the last bracket at or before i
         enclosing = np.where(rank >= 0, seen[np.maximum(rank, 0)] if len(seen) else -1, -1)
         closing = match_pop[enclosing]  # enclosing == -1 -> match_pop[-1] == n
         pops_before = np.concatenate([[0], np.cumsum(is_pop, dtype=np.int32)])
-        return cls(n, depth, enclosing, closing, pops_before)
+        return cls(n, depth, enclosing, closing, pops_before, pushes, pops, parent)
 
-    def path_sum(self, positions: np.ndarray, values: np.ndarray) -> np.ndarray:
-        """Path sums at sorted ``positions`` of ``values`` given at those same positions (0 where none)."""
-        values = np.asarray(values, dtype=np.float64)
-        if len(positions) == 0:
-            return values.copy()
-        out = np.cumsum(values, axis=0)
-        npops = int(self.pops_before[-1])
-        if npops:
-            rank = self.pops_before[self.closing[positions]]  # npops when never closed
-            flat = values.reshape(len(values), -1)
-            closed = np.empty((npops + 1, flat.shape[1]))
-            closed[0] = 0.0
-            for k in range(flat.shape[1]):
-                closed[1:, k] = np.cumsum(np.bincount(rank, weights=flat[:, k], minlength=npops + 1)[:npops])
-            out -= closed[self.pops_before[positions]].reshape(out.shape)
-        return out
+    def paths(self, positions: np.ndarray, before: np.ndarray | None = None) -> "PathSums":
+        """Path sums over sorted ``positions``; ``before[i]`` (n + 1 long), when known, counts positions < i."""
+        return PathSums(self, positions, before)
 
     def path_count(self, positions: np.ndarray, marked: np.ndarray) -> np.ndarray:
         """How many marked positions lie on the path of each of ``positions`` (a superset of the marked)."""
-        return np.rint(self.path_sum(positions, marked.astype(np.float64))).astype(np.int64)
+        return self.paths(positions).count(marked)
+
+
+class PathSums:
+    """Path sums of values given at one fixed set of sorted positions (the lookups shared by all sums)."""
+
+    def __init__(self, brackets: Brackets, positions: np.ndarray, before: np.ndarray | None = None) -> None:
+        if before is None:
+            marked = np.zeros(brackets.n, dtype=np.int32)
+            marked[positions] = 1
+            before = np.concatenate([[0], np.cumsum(marked, dtype=np.int32)])
+        self.start, self.stop = before[brackets.push_at], before[brackets.pop_at]  # [push, pop) of each branch
+        self.has_parent = np.flatnonzero(brackets.parent >= 0)
+        self.parent = brackets.parent[self.has_parent]
+        self.pop_rank = brackets.pops_before[brackets.pop_at]
+        self.closed_before = brackets.pops_before[positions]  # monotone: a sequential gather
+
+    def sum(self, values: np.ndarray) -> np.ndarray:
+        """Sums along the path of every position (inclusive) of ``values`` (one per position)."""
+        total = np.cumsum(values, dtype=np.float64)
+        if len(self.start) == 0 or len(values) == 0:
+            return total
+        padded = np.concatenate([[0.0], total])
+        inside = padded[self.stop] - padded[self.start]
+        own = inside - np.bincount(self.parent, weights=inside[self.has_parent], minlength=len(inside))
+        closed = np.zeros(len(own) + 1)
+        closed[1 + self.pop_rank] = own
+        np.cumsum(closed, out=closed)
+        total -= closed[self.closed_before]
+        return total
+
+    def count(self, marked: np.ndarray) -> np.ndarray:
+        """How many marked positions lie on each path."""
+        return np.rint(self.sum(marked.astype(np.float64))).astype(np.int64)
 
 
 def last_on_path(counts_marked: np.ndarray, marked: np.ndarray, counts_query: np.ndarray, queries: np.ndarray) -> np.ndarray:

@@ -26,7 +26,8 @@ def _small(a: np.ndarray) -> np.ndarray:
 
 
 class Orientation:
-    """Frames at the turtle's elements: planar heading angles, or quaternions looked up per element."""
+    """Frames at the turtle's elements: planar heading angles (a plain path sum of the turns), or
+    quaternions looked up per element."""
 
     def __init__(self, theta=None, table=None, before=None, after=None) -> None:
         self.theta, self.table, self.before, self.after = theta, table, before, after
@@ -47,11 +48,6 @@ class Orientation:
             t = np.radians(self.theta[sel])
             return np.stack([-np.sin(t), np.cos(t), np.zeros(len(t))], axis=1)
         return quat.first_columns(self.table[:, self.before[sel]]) @ INITIAL_FRAME.T
-
-
-def planar(positions: np.ndarray, turns: np.ndarray, brackets: Brackets) -> Orientation:
-    """Planar turtle (turns about U only): the heading angle is a plain sum along the path."""
-    return Orientation(theta=brackets.path_sum(positions, turns))
 
 
 def _world(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import orientation
-from .brackets import Brackets, last_on_path
+from .brackets import Brackets, PathSums, last_on_path
 
 OPS = ("none", "stem", "move", "left", "right", "pitch_down", "pitch_up", "roll_left", "roll_right",
        "turn_around", "horizontal", "push", "pop", "leaf", "flower", "width", "color",
@@ -111,7 +111,7 @@ QUERIED = _table(set(OPS) - {"none", "push", "pop", "cut", "polygon_end", "color
 ELEMENTS = QUERIED | _table(("push",))  # what the 3-D frames are computed at
 
 
-def _orientation(ops: np.ndarray, args: np.ndarray, queries: np.ndarray, brackets: Brackets,
+def _orientation(ops: np.ndarray, args: np.ndarray, queries: np.ndarray, brackets: Brackets, paths: PathSums,
                  s: TurtleSettings, planar: bool) -> orientation.Orientation:
     """Frames at the queries: heading angles in the plane, else quaternions along the bracket paths."""
     if planar:
@@ -119,7 +119,7 @@ def _orientation(ops: np.ndarray, args: np.ndarray, queries: np.ndarray, bracket
         turning = np.flatnonzero(PLANAR[q_ops])
         turns = np.zeros(len(queries))
         turns[turning] = _rotation_of(q_ops[turning], args[queries][turning], s.angle)[1]
-        return orientation.planar(queries, turns, brackets)
+        return orientation.Orientation(theta=paths.sum(turns))
     elements = np.flatnonzero(ELEMENTS[ops])
     e_ops = ops[elements]
     axis, degrees = _rotation_of(e_ops, args[elements], s.angle)
@@ -139,14 +139,16 @@ def interpret(ops: np.ndarray, args: np.ndarray, settings: TurtleSettings) -> Tu
     ops = np.asarray(ops, dtype=np.uint8)
     args = np.asarray(args, dtype=np.float64)
     brackets = Brackets.build(ops == OP["push"], ops == OP["pop"])
-    queries = np.flatnonzero(QUERIED[ops])
+    queried = QUERIED[ops]
+    queries = np.flatnonzero(queried)
+    queries_before = np.concatenate([[0], np.cumsum(queried, dtype=np.int32)])  # n + 1
+    paths = brackets.paths(queries, queries_before)
     q_ops, q_args = ops[queries], args[queries]
     q_depth = brackets.depth[queries]
-    q_closing = brackets.closing[queries]
     used = np.zeros(256, dtype=bool)
     used[q_ops] = True
     planar = s.susceptibility == 0 and not (used & TURTLE_3D).any()
-    frames = _orientation(ops, args, queries, brackets, s, planar)
+    frames = _orientation(ops, args, queries, brackets, paths, s, planar)
 
     in_polygon = None
     if (used & POLYGON_STARTS).any():
@@ -156,25 +158,27 @@ def interpret(ops: np.ndarray, args: np.ndarray, settings: TurtleSettings) -> Tu
     is_move = MOVES[q_ops]
     moves = np.flatnonzero(is_move)
     length = np.where(np.isnan(q_args[moves]), s.step * powers(s.length_factor, q_depth[moves]), s.step * q_args[moves])
-    disp = np.zeros((len(queries), 3))
-    disp[moves] = frames.headings(moves) * length[:, None]
-    position = brackets.path_sum(queries, disp)
+    headings = frames.headings(moves) * length[:, None]
+    disp = np.zeros((3, len(queries)))  # by coordinate: path sums run down contiguous rows
+    position = np.zeros((3, len(queries)))
+    for axis in range(2 if planar else 3):  # planar: z stays 0
+        disp[axis, moves] = headings[:, axis]
+        position[axis] = paths.sum(disp[axis])
 
     drawn_mask = q_ops == OP["stem"]
     if in_polygon is not None:
         drawn_mask &= ~in_polygon
     drawn = np.flatnonzero(drawn_mask)
-    ends = position[drawn]
-    starts = ends - disp[drawn]
+    ends = position[:, drawn].T
+    starts = ends - disp[:, drawn].T
     seg_len = np.zeros(len(queries))
     seg_len[moves] = length
     seg_len[~drawn_mask] = 0.0
     cum = np.concatenate([[0.0], np.cumsum(seg_len)])  # drawn length before each query
-    queries_before = np.concatenate([[0], np.cumsum(QUERIED[ops], dtype=np.int32)])  # n + 1
-    closing = q_closing[drawn]
+    closing = brackets.closing[queries[drawn]]
     within = cum[queries_before[closing]]  # drawn length before the end of the branch
     remaining = within - cum[drawn + 1]  # drawn descendants of each segment
-    radius = _widths(q_ops, q_args, queries, brackets, drawn, q_depth, s)
+    radius = _widths(q_ops, q_args, paths, drawn, q_depth, s)
     r_start = r_end = radius
     if s.taper > 0 and len(drawn):
         enc = brackets.enclosing[queries[drawn]]
@@ -187,19 +191,19 @@ def interpret(ops: np.ndarray, args: np.ndarray, settings: TurtleSettings) -> Tu
     def organs(name: str):
         sel = np.flatnonzero(q_ops == OP[name])
         size = np.where(np.isnan(q_args[sel]), 1.0, q_args[sel])
-        return position[sel], frames.frames(sel), size
+        return position[:, sel].T, frames.frames(sel), size
 
     leaf_p, leaf_f, leaf_s = organs("leaf")
     flower_p, flower_f, flower_s = organs("flower")
     vertices, faces, flower_faces, count = _polygons(ops, queries, q_ops, position, in_polygon, is_move)
     return TurtleResult(
         starts, ends, r_start, r_end, leaf_p, leaf_f, leaf_s,
-        position[tips], frames.frames(tips), np.ones(len(tips)), flower_p, flower_f, flower_s,
+        position[:, tips].T, frames.frames(tips), np.ones(len(tips)), flower_p, flower_f, flower_s,
         vertices, faces, flower_faces, count, int(brackets.depth.max(initial=0)), bool(planar),
     )
 
 
-def _widths(q_ops, q_args, queries, brackets: Brackets, drawn: np.ndarray, q_depth, s: TurtleSettings) -> np.ndarray:
+def _widths(q_ops, q_args, paths: PathSums, drawn: np.ndarray, q_depth, s: TurtleSettings) -> np.ndarray:
     """Stem radius at each drawn op: ``!(w)`` sets (times width_scale), ``!`` multiplies by width_decrement,
     and otherwise the radius shrinks by width_factor per branch order."""
     base = s.width * powers(s.width_factor, q_depth[drawn])
@@ -207,11 +211,11 @@ def _widths(q_ops, q_args, queries, brackets: Brackets, drawn: np.ndarray, q_dep
     if not is_width.any():
         return base
     is_set = is_width & ~np.isnan(q_args)
-    decs = brackets.path_count(queries, is_width & ~is_set)
+    decs = paths.count(is_width & ~is_set)
     if not is_set.any():
         return base * s.width_decrement ** decs[drawn]
     sets = np.flatnonzero(is_set)
-    set_count = brackets.path_count(queries, is_set)
+    set_count = paths.count(is_set)
     nearest = last_on_path(set_count[sets], sets, set_count[drawn], drawn)
     has = nearest >= 0
     at = sets[np.maximum(nearest, 0)]
@@ -238,7 +242,7 @@ def _polygons(ops, queries, q_ops, position, in_polygon, is_move):
     q_start = (q_ops == OP["polygon_start"]) | (q_ops == OP["flower_polygon_start"])
     record = in_polygon & np.where(has_dots[q_id], dots, q_start | is_move)
     ids = q_id[record]
-    verts = position[record]
+    verts = position[:, record].T
     if len(ids) == 0:
         return np.zeros((0, 3)), empty, empty, 0
     first = np.searchsorted(ids, ids, side="left")
