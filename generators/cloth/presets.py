@@ -40,14 +40,15 @@ PRESETS: dict[str, dict] = {
         ],
         "jitter": 0.001, "frames": 48,
     },
-    # A curtain hung by its top edge, torn by a ball shot through it.
+    # A curtain hung by its top edge, torn by a ball shot through it at 15 m/s (a fast, small ball
+    # concentrates the strain where it hits, so the crack starts there).
     "curtain-tear": {
         "resolution": [32, 32], "size": [1.6, 1.6], "center": [0.0, 1.2, 0.0], "pins": "top-edge",
-        "stretch": 600.0, "shear": 60.0, "bend": 4.0, "damping": 0.05, "tear_strain": 0.3,
+        "stretch": 600.0, "shear": 60.0, "bend": 4.0, "damping": 0.3, "air_damping": 1.5, "tear_strain": 0.3,
         "colliders": [
-            {"type": "sphere", "center": [0.0, 1.0, 0.8], "radius": 0.12, "velocity": [0.0, 0.0, -6.0],
-             "moves_from": 0.4, "friction": 0.2, "thickness": 0.01},
+            {"type": "sphere", "center": [0.0, 1.0, 0.8], "radius": 0.08, "velocity": [0.0, 0.0, -15.0],
+             "moves_from": 0.4, "friction": 0.5, "thickness": 0.01},
         ],
-        "frames": 48,
+        "frames": 30,
     },
 }
