@@ -8,7 +8,7 @@ import pytest
 
 from natsim.generators.errors import BudgetError, ParamError
 from natsim.generators.registry import Context, all_generators
-from natsim.generators.terrain import hashing, heightfield, subdivision
+from natsim.generators.terrain import hashing, heightfield, noise, subdivision
 from natsim.generators.terrain.erosion import Erosion, erode
 
 GEN = all_generators()
@@ -98,6 +98,7 @@ def test_triangles_from_a_mesh_file(tmp_path):
     ("midpoint_1d", {}), ("midpoint", {}), ("triangles", {"iterations": 4}),
     ("diamond_square", {"grid": 65}), ("fbm", {"grid": 65, "erosion": {"iterations": 1, "steps": 5}}),
     ("diamond_square", {"grid": 33, "erosion": {"type": "droplets", "iterations": 1, "droplets": 300}}),
+    ("fbm", {"grid": 65, "method": "octaves"}), ("fbm", {"grid": 65, "method": "ridged"}),
 ])
 def test_same_seed_same_bytes(name, params):
     surfaces = lambda seed: [s.parts[0].geometry for s in stages(name, seed, **params)]
@@ -169,6 +170,56 @@ def test_fbm_structure_function_exponent():
     d = np.array([1, 2, 4, 8, 16, 32])
     s = [np.mean((np.roll(h, k, 0) - h) ** 2) + np.mean((np.roll(h, k, 1) - h) ** 2) for k in d]
     assert abs(np.polyfit(np.log(d), np.log(s), 1)[0] / 2 - 0.7) < 0.07
+
+
+def laplacian_skewness(h: np.ndarray) -> float:
+    """Third standardised moment of the 5-point Laplacian: < 0 when crests are sharper than troughs."""
+    h = h.astype(np.float64)
+    lap = h[2:, 1:-1] + h[:-2, 1:-1] + h[1:-1, 2:] + h[1:-1, :-2] - 4 * h[1:-1, 1:-1]
+    lap -= lap.mean()
+    return float((lap**3).mean() / (lap**2).mean() ** 1.5)
+
+
+def test_gradient_noise_vanishes_on_the_lattice_and_is_bounded():
+    """Perlin noise is 0 at every lattice node and |n| <= sqrt(2)/2 in 2-D."""
+    field = noise.gradient_noise(129, 16.0, np.uint64(9), 0, (0.0, 0.0))
+    assert np.abs(field[::8, ::8]).max() < 1e-6
+    assert np.abs(field).max() <= np.sqrt(0.5) + 1e-6 and field.std() > 0.1
+    shifted = noise.gradient_noise(65, 8.0, np.uint64(9), 0, (4.0, 2.0))  # the same lattice, other window
+    assert np.allclose(shifted, field[16:81, 32:97], atol=1e-5)
+
+
+def test_octave_fbm_spectral_slope_is_2h_plus_2():
+    """Musgrave's octave sum with amplitudes lacunarity^(-iH) has power ∝ k^-(2H+2); tolerance 0.15
+    (measured 3.36 ± 0.03 over 3 seeds for H = 0.7)."""
+    octaves = noise.octave_count(513, 2.0, 2.0)
+    slopes = [radial_spectrum_slope(list(noise.fbm_octaves(513, 0.7, 2.0, octaves, 2.0, np.random.default_rng(s)))[-1][:-1, :-1])
+              for s in range(2)]
+    assert abs(-np.mean(slopes) - 3.4) < 0.15
+
+
+def test_ridged_multifractal_is_bounded_with_sharp_crests():
+    """Every octave's signal (offset − |n|)²·weight lies in [0, offset²] (|n| <= sqrt(2)/2 < offset), the first
+    one in [(offset − sqrt(2)/2)², offset²]; crests are sharp and troughs round (negative Laplacian
+    skewness, Musgrave), where fBm is symmetric."""
+    offset, hurst, lac, octaves = 1.0, 1.0, 2.0, 7
+    for seed in range(2):
+        ridged = list(noise.ridged_multifractal(257, hurst, lac, octaves, 2.0, offset, 2.0, np.random.default_rng(seed)))
+        top = offset**2 * sum(lac ** (-i * hurst) for i in range(octaves))
+        assert ridged[-1].min() >= (offset - np.sqrt(0.5)) ** 2 - 1e-6 and ridged[-1].max() <= top
+        assert all((b >= a).all() for a, b in zip(ridged, ridged[1:]))  # octaves only add
+        plain = list(noise.fbm_octaves(257, hurst, lac, octaves, 2.0, np.random.default_rng(seed)))[-1]
+        assert laplacian_skewness(ridged[-1]) < -0.3
+        assert abs(laplacian_skewness(plain)) < 0.1
+
+
+def test_octave_stages_add_one_octave_each():
+    spec = GEN["fbm"]
+    p = spec.params(grid=129, method="ridged", frequency=2.0)
+    st = list(spec.stages(p, np.random.default_rng(0), Context()))
+    assert p.octave_total() == 6 and spec.stage_count(p) == len(st) == 7  # 2·2^5 = 64 = 128/2 cells
+    assert st[0].info["max_y"] == 0 and np.isclose(st[-1].info["max_y"], p.height)
+    assert all(s.info["grid"] == 129 for s in st)
 
 
 def test_diamond_square_spectrum_and_creases():

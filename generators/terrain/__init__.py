@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from ..registry import GeneratorSpec
 from .params import DiamondSquareParams, FbmParams, Midpoint1DParams, MidpointParams, TrianglesParams
-from .stages import (diamond_square_stages, fbm_stages, heightfield_stage_count, midpoint_1d_stages, midpoint_stages,
-                     triangles_stages)
+from .stages import (diamond_square_stages, fbm_stage_count, fbm_stages, heightfield_stage_count, midpoint_1d_stages,
+                     midpoint_stages, triangles_stages)
 
 GENERATORS: dict[str, GeneratorSpec] = {
     "midpoint_1d": GeneratorSpec(
@@ -53,13 +53,13 @@ GENERATORS: dict[str, GeneratorSpec] = {
     ),
     "fbm": GeneratorSpec(
         name="fbm",
-        summary="fBm heightfield by spectral synthesis (power ∝ f^-(2H+2)), ridged option, erosion post-pass",
+        summary="fBm heightfield (power ∝ f^-(2H+2)): spectral synthesis, gradient-noise octaves or ridged multifractal",
         params=FbmParams,
         stages=fbm_stages,
-        stage_count=heightfield_stage_count,
+        stage_count=fbm_stage_count,
         family="terrain",
         presets={
-            "alps": {"hurst": 0.85, "ridged": True, "height": 3.0},
+            "alps": {"method": "ridged", "hurst": 1.0, "height": 3.0},
             "archipelago": {"hurst": 0.75, "sea_level": 0.5},
             "eroded": {"grid": 257, "hurst": 1.0, "height": 1.5,
                        "erosion": {"type": "droplets", "iterations": 4, "droplets": 60000, "lifetime": 60,

@@ -7,6 +7,7 @@ from pydantic import Field, field_validator
 
 from ..registry import Params
 from .erosion import Erosion
+from .noise import octave_count
 from .surface import Palette
 
 
@@ -96,6 +97,17 @@ class DiamondSquareParams(HeightfieldParams):
 
 
 class FbmParams(HeightfieldParams):
-    """Fractional Brownian motion by spectral synthesis: power ∝ |f|^-(2H+2), level k adds frequencies up to 2^(k-1)."""
+    """Fractional Brownian motion, power ∝ |f|^-(2H+2): by spectral synthesis (Voss 1985; level k adds
+    frequencies up to 2^(k-1)), or as octaves of gradient noise (Musgrave), or Musgrave's ridged multifractal."""
 
-    ridged: bool = Field(False, description="fold the field at its mean (−|h|): sharp ridges and round valleys")
+    method: Literal["spectral", "octaves", "ridged"] = Field(
+        "spectral", description="spectral: FFT synthesis; octaves: sum of gradient-noise octaves; ridged: ridged multifractal")
+    octaves: int | None = Field(None, ge=1, le=24, description="octaves/ridged: number of octaves; default: down to 2 samples per lattice cell")
+    lacunarity: float = Field(2.0, gt=1, le=4, description="octaves/ridged: frequency ratio of successive octaves")
+    frequency: float = Field(2.0, gt=0, description="octaves/ridged: noise lattice cells across the terrain in the first octave")
+    offset: float = Field(1.0, gt=0, le=2, description="ridged: signal = (offset − |noise|)²; higher gives broader ridges")
+    gain: float = Field(2.0, ge=0, description="ridged: weight of an octave = clamp(gain·previous signal, 0, 1)")
+
+    def octave_total(self) -> int:
+        """The number of noise octaves (octaves and ridged methods)."""
+        return self.octaves or octave_count(self.grid, self.frequency, self.lacunarity)

@@ -8,7 +8,7 @@ import numpy as np
 from ..errors import BudgetError, ParamError
 from ..geometry import FLOAT, Mesh, Part, Stage, vertex_normals
 from ..registry import Context
-from . import hashing, heightfield, profile, subdivision
+from . import hashing, heightfield, noise, profile, subdivision
 from .erosion import erode
 from .params import (DiamondSquareParams, FbmParams, HeightfieldParams, Midpoint1DParams, MidpointParams,
                      ProfileParams, TrianglesParams, levels_of)
@@ -110,8 +110,8 @@ def heightfield_stage_count(p: HeightfieldParams) -> int:
     return levels_of(p.grid) + 1 + (p.erosion.iterations if p.erosion else 0)
 
 
-def _check_budget(p: HeightfieldParams, ctx: Context) -> None:
-    estimate = p.grid * p.grid * (mesh_bytes_per_vertex() + _WORK_BYTES_PER_SAMPLE)
+def _check_budget(p: HeightfieldParams, ctx: Context, extra_bytes_per_sample: int = 0) -> None:
+    estimate = p.grid * p.grid * (mesh_bytes_per_vertex() + _WORK_BYTES_PER_SAMPLE + extra_bytes_per_sample)
     if estimate > ctx.max_bytes:
         raise BudgetError("grid", f"a {p.grid}² terrain needs about {estimate / 2**30:.1f} GiB, over the budget of "
                           f"{ctx.max_bytes / 2**30:.1f} GiB; use a grid of {(p.grid - 1) // 2 + 1}")
@@ -159,18 +159,28 @@ def diamond_square_stages(p: DiamondSquareParams, rng: np.random.Generator, ctx:
     return _heightfield_stages(p, heightfield.refinement_levels(final, levels), final, rng)
 
 
-def _ridge(field: np.ndarray, ridged: bool) -> np.ndarray:
-    return -np.abs(field) if ridged else field
+def fbm_stage_count(p: FbmParams) -> int:
+    refinements = levels_of(p.grid) if p.method == "spectral" else p.octave_total()
+    return refinements + 1 + (p.erosion.iterations if p.erosion else 0)
 
 
 def fbm_stages(p: FbmParams, rng: np.random.Generator, ctx: Context) -> Iterator[Stage]:
-    """Spectral fBm: stage k holds the frequencies up to 2^(k-1) cycles across, on a (2^k + 1)^2 grid."""
-    _check_budget(p, ctx)
-    levels = levels_of(p.grid)
-    spectrum = heightfield.fbm_spectrum(levels, p.hurst, rng, p.noise == "gaussian")
-    final = _ridge(heightfield.fbm_level(spectrum, levels), p.ridged)
-    coarse = (_ridge(heightfield.fbm_level(spectrum, k), p.ridged) for k in range(levels))
-    return _heightfield_stages(p, _chain(coarse, final), final, rng)
+    """Spectral fBm: stage k holds the frequencies up to 2^(k-1) cycles across, on a (2^k + 1)^2 grid.
+    Octaves/ridged: stage 0 is flat, stage k the sum of the first k octaves on the full grid."""
+    octaves = 0 if p.method == "spectral" else p.octave_total()
+    _check_budget(p, ctx, 4 * octaves)
+    if p.method == "spectral":
+        levels = levels_of(p.grid)
+        spectrum = heightfield.fbm_spectrum(levels, p.hurst, rng, p.noise == "gaussian")
+        final = heightfield.fbm_level(spectrum, levels)
+        coarse = (heightfield.fbm_level(spectrum, k) for k in range(levels))
+        return _heightfield_stages(p, _chain(coarse, final), final, rng)
+    if p.method == "octaves":
+        sums = list(noise.fbm_octaves(p.grid, p.hurst, p.lacunarity, octaves, p.frequency, rng))
+    else:
+        sums = list(noise.ridged_multifractal(p.grid, p.hurst, p.lacunarity, octaves, p.frequency, p.offset, p.gain, rng))
+    flat = np.full((p.grid, p.grid), sums[-1].min(), dtype=np.float32)
+    return _heightfield_stages(p, _chain(iter([flat, *sums[:-1]]), sums[-1]), sums[-1], rng)
 
 
 def _chain(coarse: Iterator[np.ndarray], final: np.ndarray) -> Iterator[np.ndarray]:
