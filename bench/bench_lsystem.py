@@ -49,18 +49,22 @@ def bench_derivation() -> None:
           f"(python str rewrite: {baseline / 1e6:.1f} M symbols/s, ratio {len(word) / last / baseline:.1f}x)")
 
 
-def bench_turtle(name: str, n: int) -> None:
+def bench_turtle(name: str, n: int, repeats: int = 3) -> None:
+    """Best of ``repeats`` runs, wall and CPU time (the CPU figure is steadier on a shared machine)."""
     p, ls, word, _, _ = derive_to(PRESETS[name], n)
     ops, args = OpTable(ls, p).expand(word)
+    wall = cpu = float("inf")
+    for _ in range(repeats):
+        t, c = time.perf_counter(), time.process_time()
+        result = interpret(ops, args, settings_of(p))
+        wall, cpu = min(wall, time.perf_counter() - t), min(cpu, time.process_time() - c)
     tracemalloc.start()
-    t = time.perf_counter()
-    result = interpret(ops, args, settings_of(p))
-    elapsed = time.perf_counter() - t
+    interpret(ops, args, settings_of(p))
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     print(f"turtle      {name} n={n}: {len(word):,} symbols ({len(ops):,} ops), {len(result.starts):,} segments "
-          f"in {elapsed:.3f} s = {len(word) / elapsed / 1e6:.1f} M symbols/s, peak {peak / 2**20:,.0f} MiB "
-          f"({peak / len(word):.0f} B/symbol), {'planar' if result.planar else '3-D'}")
+          f"in {wall:.3f} s wall / {cpu:.3f} s CPU = {len(word) / wall / 1e6:.1f} / {len(word) / cpu / 1e6:.1f} M symbols/s, "
+          f"peak {peak / 2**20:,.0f} MiB ({peak / len(word):.0f} B/symbol), {'planar' if result.planar else '3-D'}")
 
 
 def bench_big_plant() -> None:

@@ -20,30 +20,32 @@ def _small(a: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Brackets:
-    """For every position: bracket depth after it, its innermost enclosing push, and the pop closing it.
+    """Bracket structure: depth after every position, and the branches (by level) with their brackets.
 
-    ``enclosing[i]`` is -1 and ``closing[i]`` is n for positions outside every branch;
-    ``pops_before[i]`` counts pops at positions < i (length n + 1). Branches, by level:
-    ``push_at``/``pop_at`` their brackets, ``parent`` the index of the enclosing branch (-1 at the root).
+    ``push_at``/``pop_at``: each branch's brackets; ``parent``: the index of the enclosing branch
+    (-1 at the root); ``pop_rank``: how many pops come before the branch's pop. Per bracket, in
+    string order: ``bracket_at`` its position and ``branch_after`` the branch a position after it
+    is in; ``rank[i]`` is the index of the last bracket at or before i (-1 before the first).
     """
 
     n: int
     depth: np.ndarray
-    enclosing: np.ndarray
-    closing: np.ndarray
-    pops_before: np.ndarray
+    rank: np.ndarray
+    bracket_at: np.ndarray
+    branch_after: np.ndarray
     push_at: np.ndarray
     pop_at: np.ndarray
     parent: np.ndarray
+    pop_rank: np.ndarray
 
     @classmethod
     def build(cls, is_push: np.ndarray, is_pop: np.ndarray) -> "Brackets":
-        n = len(is_push)
         step = is_push.view(np.int8) - is_pop.view(np.int8)
         depth = np.cumsum(step, dtype=np.int32)
         is_bracket = is_push | is_pop
         brackets = np.flatnonzero(is_bracket)
-        level = depth[brackets] + is_pop[brackets]  # a push and its pop share a level
+        bracket_is_pop = is_pop[brackets]
+        level = depth[brackets] + bracket_is_pop  # a push and its pop share a level
         order = np.argsort(_small(level), kind="stable")
         by_level = brackets[order]
         pushes, pops = by_level[0::2], by_level[1::2]  # balanced: push, pop alternate within a level
@@ -54,16 +56,31 @@ class Brackets:
         for d in range(2, len(bounds) - 1):
             here, up = slice(bounds[d], bounds[d + 1]), slice(bounds[d - 1], bounds[d])
             parent[here] = bounds[d - 1] + np.searchsorted(pushes[up], pushes[here]) - 1
-        match_pop = np.full(n + 1, n, dtype=np.int64)
-        match_pop[pushes] = pops
-        seen = np.full(len(brackets), -1, dtype=np.int64)  # what a position after each bracket is enclosed by
-        seen[order[0::2]] = pushes
-        seen[order[1::2]] = np.where(parent >= 0, pushes[np.maximum(parent, 0)] if len(pushes) else -1, -1)
-        rank = np.cumsum(is_bracket, dtype=np.int32) - 1  # index of the last bracket at or before i
-        enclosing = np.where(rank >= 0, seen[np.maximum(rank, 0)] if len(seen) else -1, -1)
-        closing = match_pop[enclosing]  # enclosing == -1 -> match_pop[-1] == n
-        pops_before = np.concatenate([[0], np.cumsum(is_pop, dtype=np.int32)])
-        return cls(n, depth, enclosing, closing, pops_before, pushes, pops, parent)
+        branch_after = np.empty(len(brackets), dtype=np.int64)
+        branch_after[order[0::2]] = np.arange(len(pushes))
+        branch_after[order[1::2]] = parent
+        pop_rank = (np.cumsum(bracket_is_pop, dtype=np.int64) - 1)[order[1::2]]
+        rank = np.cumsum(is_bracket, dtype=np.int32) - 1
+        return cls(len(is_push), depth, rank, brackets, branch_after, pushes, pops, parent, pop_rank)
+
+    def _branch_at(self, positions: np.ndarray) -> np.ndarray:
+        """Innermost branch enclosing each position (-1 outside all); a push is inside its own branch."""
+        r = self.rank[positions]
+        return np.where(r >= 0, self.branch_after[np.maximum(r, 0)] if len(self.branch_after) else -1, -1)
+
+    def enclosing(self, positions: np.ndarray) -> np.ndarray:
+        """The push of the innermost branch around each position (-1 outside every branch)."""
+        b = self._branch_at(positions)
+        return np.where(b >= 0, self.push_at[np.maximum(b, 0)] if len(self.push_at) else -1, -1)
+
+    def closing(self, positions: np.ndarray) -> np.ndarray:
+        """The pop that closes the innermost branch around each position (n outside every branch)."""
+        b = self._branch_at(positions)
+        return np.where(b >= 0, self.pop_at[np.maximum(b, 0)] if len(self.pop_at) else self.n, self.n)
+
+    def pops_before(self, positions: np.ndarray) -> np.ndarray:
+        """How many pops lie at positions before each of ``positions`` (which are no pops themselves)."""
+        return (self.rank[positions] + 1 - self.depth[positions]) // 2
 
     def paths(self, positions: np.ndarray, before: np.ndarray | None = None) -> "PathSums":
         """Path sums over sorted ``positions``; ``before[i]`` (n + 1 long), when known, counts positions < i."""
@@ -85,8 +102,8 @@ class PathSums:
         self.start, self.stop = before[brackets.push_at], before[brackets.pop_at]  # [push, pop) of each branch
         self.has_parent = np.flatnonzero(brackets.parent >= 0)
         self.parent = brackets.parent[self.has_parent]
-        self.pop_rank = brackets.pops_before[brackets.pop_at]
-        self.closed_before = brackets.pops_before[positions]  # monotone: a sequential gather
+        self.pop_rank = brackets.pop_rank
+        self.closed_before = brackets.pops_before(positions)  # monotone: sequential lookups
 
     def sum(self, values: np.ndarray) -> np.ndarray:
         """Sums along the path of every position (inclusive) of ``values`` (one per position)."""

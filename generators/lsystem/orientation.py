@@ -25,28 +25,44 @@ def _small(a: np.ndarray) -> np.ndarray:
     return a.astype(np.uint16) if len(a) == 0 or a.max() < 2**16 else a
 
 
-class Orientation:
-    """Frames at the turtle's elements: planar heading angles (a plain path sum of the turns), or
-    quaternions looked up per element."""
+HALF_TURN_CODE = 1 << 26  # planar turns counted exactly: k steps of the angle + HALF_TURN_CODE per '|'
 
-    def __init__(self, theta=None, table=None, before=None, after=None) -> None:
+
+class Orientation:
+    """Frames at the turtle's elements: planar heading angles (a plain path sum of the turns, as degrees
+    in ``theta`` or as exact step counts in ``steps``), or quaternions looked up per element."""
+
+    def __init__(self, theta=None, table=None, before=None, after=None, steps=None, angle=0.0) -> None:
         self.theta, self.table, self.before, self.after = theta, table, before, after
+        self.steps, self.angle = steps, angle
+
+    def _cos_sin(self, sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """cos and sin of the planar heading angle; from a table of the few distinct step counts if known."""
+        if self.steps is None:
+            t = np.radians(self.theta[sel])
+            return np.cos(t), np.sin(t)
+        code = np.rint(self.steps[sel]).astype(np.int64)
+        half_turns = (code + HALF_TURN_CODE // 2) // HALF_TURN_CODE
+        k = code - half_turns * HALF_TURN_CODE
+        low = int(k.min(initial=0))
+        table = np.radians(self.angle * np.arange(low, int(k.max(initial=0)) + 1))
+        sign = 1.0 - 2.0 * (half_turns & 1)
+        return np.cos(table)[k - low] * sign, np.sin(table)[k - low] * sign
 
     def frames(self, sel: np.ndarray) -> np.ndarray:
         """Frames (k,3,3), columns H, L, U, after the selected elements."""
-        if self.theta is not None:
-            t = np.radians(self.theta[sel])
-            c, s = np.cos(t), np.sin(t)
-            f = np.zeros((len(t), 3, 3))
+        if self.table is None:
+            c, s = self._cos_sin(sel)
+            f = np.zeros((len(sel), 3, 3))
             f[:, 0, 0], f[:, 1, 0], f[:, 0, 1], f[:, 1, 1], f[:, 2, 2] = -s, c, c, s, -1.0
             return f
         return np.matmul(INITIAL_FRAME, quat.matrices(self.table[:, self.after[sel]]))
 
     def headings(self, sel: np.ndarray) -> np.ndarray:
         """H before each selected element (the direction a move there goes)."""
-        if self.theta is not None:
-            t = np.radians(self.theta[sel])
-            return np.stack([-np.sin(t), np.cos(t), np.zeros(len(t))], axis=1)
+        if self.table is None:
+            c, s = self._cos_sin(sel)
+            return np.stack([-s, c, np.zeros(len(sel))], axis=1)
         return quat.first_columns(self.table[:, self.before[sel]]) @ INITIAL_FRAME.T
 
 

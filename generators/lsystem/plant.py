@@ -13,7 +13,7 @@ from .organs import organ_mesh
 from .params import LSystemParams
 from .turtle import OP, TurtleResult, TurtleSettings, interpret
 
-BYTES_PER_SYMBOL = 200  # peak working memory of the turtle per symbol (measured in bench/bench_lsystem.py)
+BYTES_PER_SYMBOL = 220  # peak working memory of the turtle per symbol (measured in bench/bench_lsystem.py)
 BYTES_PER_SEGMENT = 40
 
 

@@ -118,7 +118,11 @@ def _orientation(ops: np.ndarray, args: np.ndarray, queries: np.ndarray, bracket
         q_ops = ops[queries]
         turning = np.flatnonzero(PLANAR[q_ops])
         turns = np.zeros(len(queries))
-        turns[turning] = _rotation_of(q_ops[turning], args[queries][turning], s.angle)[1]
+        t_ops, t_args = q_ops[turning], args[queries][turning]
+        if np.isnan(t_args).all() and len(turning) < orientation.HALF_TURN_CODE // 2:  # exact step counts
+            turns[turning] = np.where(t_ops == OP["left"], 1.0, np.where(t_ops == OP["right"], -1.0, orientation.HALF_TURN_CODE))
+            return orientation.Orientation(steps=paths.sum(turns), angle=s.angle)
+        turns[turning] = _rotation_of(t_ops, t_args, s.angle)[1]
         return orientation.Orientation(theta=paths.sum(turns))
     elements = np.flatnonzero(ELEMENTS[ops])
     e_ops = ops[elements]
@@ -169,19 +173,20 @@ def interpret(ops: np.ndarray, args: np.ndarray, settings: TurtleSettings) -> Tu
     if in_polygon is not None:
         drawn_mask &= ~in_polygon
     drawn = np.flatnonzero(drawn_mask)
-    ends = position[:, drawn].T
-    starts = ends - disp[:, drawn].T
+    ends = position[:, drawn]
+    starts = (ends - disp[:, drawn]).T  # (k, 3) views of coordinate rows
+    ends = ends.T
     seg_len = np.zeros(len(queries))
     seg_len[moves] = length
     seg_len[~drawn_mask] = 0.0
     cum = np.concatenate([[0.0], np.cumsum(seg_len)])  # drawn length before each query
-    closing = brackets.closing[queries[drawn]]
+    closing = brackets.closing(queries[drawn])
     within = cum[queries_before[closing]]  # drawn length before the end of the branch
     remaining = within - cum[drawn + 1]  # drawn descendants of each segment
     radius = _widths(q_ops, q_args, paths, drawn, q_depth, s)
     r_start = r_end = radius
     if s.taper > 0 and len(drawn):
-        enc = brackets.enclosing[queries[drawn]]
+        enc = brackets.enclosing(queries[drawn])
         branch = within - np.where(enc >= 0, cum[queries_before[np.maximum(enc, 0)]], 0.0)
         scale = np.maximum(branch, 1e-300)
         r_start = radius * (1.0 - s.taper * (1.0 - np.sqrt(np.clip((remaining + seg_len[drawn]) / scale, 0, 1))))
