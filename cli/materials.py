@@ -9,7 +9,7 @@ ROLE_DEFAULTS: dict[str, Any] = {
     "stem": C.Diffuse(type="diffuse", color=(0.32, 0.20, 0.11)),
     "leaf": C.Diffuse(type="diffuse", color=(0.16, 0.42, 0.09), two_sided=True),
     "flower": C.Diffuse(type="diffuse", color=(0.92, 0.45, 0.62), two_sided=True),
-    "water": C.Dielectric(type="dielectric", ior=1.33, tint=(0.75, 0.9, 0.95)),
+    "water": C.Plastic(type="plastic", color=(0.02, 0.07, 0.09)),  # a calm surface: sky reflections by Fresnel over dark water
     "rock": C.Diffuse(type="diffuse", color=(0.42, 0.38, 0.34)),
     "snow": C.Diffuse(type="diffuse", color=(0.92, 0.94, 0.97)),
     "smoke": C.Diffuse(type="diffuse", color=(0.35, 0.35, 0.37)),

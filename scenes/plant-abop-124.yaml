@@ -9,7 +9,7 @@ render: {width: 480, height: 320, spp: 32}
 camera: {position: [0, 1.1, 4.2], look_at: [0, 0.95, 0], fov: 40}
 lights:
   - {type: sky, elevation: 35, azimuth: 60, scale: 1.0}
-ground: {size: 400, material: {type: diffuse, color: [0.28, 0.24, 0.17]}}
+ground: {material: {type: diffuse, color: [0.28, 0.24, 0.17]}}
 objects:
   - name: weed
     generator: lsystem

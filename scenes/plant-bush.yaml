@@ -8,7 +8,7 @@ render: {width: 320, height: 320, spp: 32}
 camera: {position: [1.5, 1.0, 2.6], look_at: [0, 0.62, 0], fov: 40}
 lights:
   - {type: sky, elevation: 40, azimuth: 30}
-ground: {size: 400, material: {type: diffuse, color: [0.3, 0.26, 0.18]}}
+ground: {material: {type: diffuse, color: [0.3, 0.26, 0.18]}}
 objects:
   - name: bush
     generator: lsystem

@@ -8,7 +8,7 @@ render: {width: 320, height: 400, spp: 48}
 camera: {position: [0.6, 1.2, 3.0], look_at: [0.2, 0.85, 0], fov: 40}
 lights:
   - {type: sky, elevation: 45, azimuth: 70}
-ground: {size: 400, material: {type: diffuse, color: [0.3, 0.26, 0.18]}}
+ground: {material: {type: diffuse, color: [0.3, 0.26, 0.18]}}
 objects:
   - name: plant
     generator: lsystem

@@ -9,7 +9,7 @@ render: {width: 480, height: 320, spp: 32}
 camera: {position: [0, 2.4, 12.5], look_at: [0, 2.6, 0], fov: 42}
 lights:
   - {type: sky, elevation: 30, azimuth: 50}
-ground: {size: 400, material: {type: diffuse, color: [0.27, 0.3, 0.16]}}
+ground: {material: {type: diffuse, color: [0.27, 0.3, 0.16]}}
 objects:
   - name: monopodial
     generator: lsystem
