@@ -223,9 +223,8 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
     fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    n = np.zeros_like(v)
-    for k in range(3):
-        np.add.at(n, f[:, k], fn)
+    corners = f.reshape(-1)  # face 0's three corners, then face 1's, ...: each gets its face's normal
+    n = np.stack([np.bincount(corners, np.repeat(fn[:, c], 3), minlength=len(v)) for c in range(3)], axis=1)
     length = np.linalg.norm(n, axis=1, keepdims=True)
     n = np.where(length > 1e-30, n / np.maximum(length, 1e-30), np.array([0.0, 0.0, 1.0]))
     return n.astype(FLOAT)
