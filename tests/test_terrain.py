@@ -7,9 +7,11 @@ import pydantic
 import pytest
 
 from natsim.generators.errors import BudgetError, ParamError
+from natsim.generators.geometry import vertex_normals
 from natsim.generators.registry import Context, all_generators
 from natsim.generators.terrain import hashing, heightfield, noise, subdivision
 from natsim.generators.terrain.erosion import Erosion, erode
+from natsim.generators.terrain.surface import Palette, terrain_colors
 
 GEN = all_generators()
 
@@ -260,6 +262,38 @@ def test_heightfield_mesh_is_centred_up_and_normals_smooth():
     roles = {p.name: p.role for p in last.parts}
     assert roles == {"terrain": "surface", "skirt": "surface", "water": "water"}
     assert np.isclose(last.parts[2].geometry.vertices[0, 1], 0.8)
+
+
+def test_vertex_normals_are_the_area_weighted_face_sums():
+    """Scatter by bincount equals the unbuffered np.add.at reference (area-weighted, Max 1999 style)."""
+    last = stages("triangles", initial="hexagon", iterations=4)[-1].parts[0].geometry
+    v, f = last.vertices.astype(np.float64), last.faces
+    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    ref = np.zeros_like(v)
+    for k in range(3):
+        np.add.at(ref, f[:, k], fn)
+    ref /= np.linalg.norm(ref, axis=1, keepdims=True)
+    assert np.allclose(vertex_normals(v, f), ref, atol=1e-6)
+
+
+def test_layered_colours_equal_sequential_lerps():
+    """The one-product blend equals lerping grass towards each layer in turn (slope from the normal's y)."""
+    rng = np.random.default_rng(0)
+    altitude, up = rng.random(5000), rng.uniform(0.3, 1.0, 5000)
+    change = rng.normal(0, 0.02, 5000)
+    p = Palette()
+    slope = np.degrees(np.arccos(up))
+    ss = lambda lo, hi, x: (lambda t: t * t * (3 - 2 * t))(np.clip((x - lo) / (hi - lo), 0, 1))
+    layers = [(p.alpine, ss(0.3 + 0.15, p.rock_line, altitude)),
+              (p.rock, ss(p.rock_line - 0.05, p.rock_line + 0.1, altitude)),
+              (p.rock, ss(p.rock_slope - 8, p.rock_slope + 8, slope)),
+              (p.sand, (1 - ss(0.3 + p.beach / 2, 0.3 + p.beach, altitude)) * (1 - ss(25, 40, slope))),
+              (p.sediment, ss(0.1, 1.0, change / p.erosion_depth)), (p.scour, ss(0.1, 1.0, -change / p.erosion_depth)),
+              (p.snow, ss(p.snow_line - 0.03, p.snow_line + 0.05, altitude) * (1 - ss(p.snow_slope - 10, p.snow_slope + 5, slope)))]
+    ref = np.tile(np.asarray(p.grass), (5000, 1))
+    for color, w in layers:
+        ref += (np.asarray(color) - ref) * w[:, None]
+    assert np.allclose(terrain_colors(altitude, up, p, 0.3, change), ref, atol=2e-5)
 
 
 # ---------------------------------------------------------------- erosion

@@ -35,48 +35,71 @@ class Palette(Params):
 
 
 def _smoothstep(lo: float, hi: float, x: np.ndarray) -> np.ndarray:
-    t = np.clip((x - lo) / max(hi - lo, 1e-6), 0.0, 1.0)
-    return t * t * (3.0 - 2.0 * t)
+    """3t² − 2t³ of t = (x − lo)/(hi − lo) clamped to [0, 1], float32, with few temporaries."""
+    t = x - np.float32(lo)
+    t *= np.float32(1.0 / max(hi - lo, 1e-6))
+    np.clip(t, 0.0, 1.0, out=t)
+    square = t * t
+    t *= np.float32(-2.0)
+    t += np.float32(3.0)
+    t *= square
+    return t
 
 
-def _mix(a: np.ndarray, b: RGB, w: np.ndarray) -> np.ndarray:
-    return a + (np.asarray(b, np.float32) - a) * w[:, None]
+def _layer(colors: list[RGB], weights: list[np.ndarray], color: RGB, weight: np.ndarray) -> None:
+    colors.append(color)
+    weights.append(weight)
+
+
+def _blend(base: RGB, colors: list[RGB], weights: list[np.ndarray]) -> np.ndarray:
+    """The result of lerping ``base`` towards each colour in turn, c ← c + (colour − c)·w, as one
+    (N, layers) @ (layers, 3) product: layer j's share is w_j·Π_(l>j)(1 − w_l)."""
+    shares = np.empty((len(weights) + 1, len(weights[0])), dtype=np.float32)
+    remaining = shares[0]
+    remaining[...] = 1.0
+    for j in range(len(weights) - 1, -1, -1):
+        np.multiply(weights[j], remaining, out=shares[j + 1])
+        remaining -= shares[j + 1]
+    palette = np.asarray([base, *colors], dtype=np.float32)
+    return np.ascontiguousarray(np.einsum("ln,lc->nc", shares, palette, optimize=True))
 
 
 def terrain_colors(altitude: np.ndarray, up: np.ndarray, palette: Palette, sea_level: float | None,
                    change: np.ndarray | None = None) -> np.ndarray:
     """Per-vertex RGB from altitude (fraction of the range) and the y component of the unit normal;
-    ``change`` (metres, erosion < 0 < deposition) tints gullies as scoured rock and fans as sediment."""
+    ``change`` (metres, erosion < 0 < deposition) tints gullies as scoured rock and fans as sediment.
+
+    Layers over grass: high pasture, rock by altitude, rock by slope, beach, sediment, scour, snow.
+    """
     t = np.asarray(altitude, np.float32).reshape(-1)
-    slope = np.degrees(np.arccos(np.clip(np.asarray(up, np.float32).reshape(-1), -1.0, 1.0)))
+    slope = np.arccos(np.clip(np.asarray(up, np.float32).reshape(-1), -1.0, 1.0))
+    slope *= np.float32(180.0 / np.pi)
     low = 0.0 if sea_level is None else sea_level
-    colors = np.broadcast_to(np.asarray(palette.grass, np.float32), (len(t), 3)).copy()
-    colors = _mix(colors, palette.alpine, _smoothstep(low + 0.15, palette.rock_line, t))
-    colors = _mix(colors, palette.rock, _smoothstep(palette.rock_line - 0.05, palette.rock_line + 0.1, t))
-    colors = _mix(colors, palette.rock, _smoothstep(palette.rock_slope - 8, palette.rock_slope + 8, slope))
+    colors: list[RGB] = []
+    weights: list[np.ndarray] = []
+    _layer(colors, weights, palette.alpine, _smoothstep(low + 0.15, palette.rock_line, t))
+    _layer(colors, weights, palette.rock, _smoothstep(palette.rock_line - 0.05, palette.rock_line + 0.1, t))
+    _layer(colors, weights, palette.rock, _smoothstep(palette.rock_slope - 8, palette.rock_slope + 8, slope))
     if sea_level is not None:
         beach = 1.0 - _smoothstep(sea_level + palette.beach * 0.5, sea_level + palette.beach, t)
-        colors = _mix(colors, palette.sand, beach * (1.0 - _smoothstep(25, 40, slope)))
-    snow = _smoothstep(palette.snow_line - 0.03, palette.snow_line + 0.05, t)
-    snow *= 1.0 - _smoothstep(palette.snow_slope - 10, palette.snow_slope + 5, slope)
+        beach *= 1.0 - _smoothstep(25, 40, slope)
+        _layer(colors, weights, palette.sand, beach)
     if change is not None:
         c = np.asarray(change, np.float32).reshape(-1) / np.float32(palette.erosion_depth)
-        colors = _mix(colors, palette.sediment, _smoothstep(0.1, 1.0, c))
-        colors = _mix(colors, palette.scour, _smoothstep(0.1, 1.0, -c))
-    return np.clip(_mix(colors, palette.snow, snow), 0.0, 1.0).astype(FLOAT)
+        _layer(colors, weights, palette.sediment, _smoothstep(0.1, 1.0, c))
+        _layer(colors, weights, palette.scour, _smoothstep(0.1, 1.0, -c))
+    snow = _smoothstep(palette.snow_line - 0.03, palette.snow_line + 0.05, t)
+    snow *= 1.0 - _smoothstep(palette.snow_slope - 10, palette.snow_slope + 5, slope)
+    _layer(colors, weights, palette.snow, snow)
+    out = _blend(palette.grass, colors, weights)
+    return np.clip(out, 0.0, 1.0, out=out).astype(FLOAT, copy=False)
 
 
 def grid_faces(rows: int, cols: int) -> np.ndarray:
     """Two triangles per cell of a rows x cols vertex grid (row-major), wound so +Y faces up."""
-    v00 = (np.arange(rows - 1, dtype=np.int32)[:, None] * cols + np.arange(cols - 1, dtype=np.int32)[None, :]).ravel()
-    faces = np.empty((len(v00), 2, 3), dtype=np.int32)
-    faces[:, 0, 0] = v00
-    faces[:, 0, 1] = v00 + cols
-    faces[:, 0, 2] = v00 + 1
-    faces[:, 1, 0] = v00 + 1
-    faces[:, 1, 1] = v00 + cols
-    faces[:, 1, 2] = v00 + cols + 1
-    return faces.reshape(-1, 3)
+    v00 = np.arange(rows - 1, dtype=np.int32)[:, None] * cols + np.arange(cols - 1, dtype=np.int32)[None, :]
+    corners = np.array([0, cols, 1, 1, cols, cols + 1], dtype=np.int32)
+    return (v00.reshape(-1, 1) + corners).reshape(-1, 3)
 
 
 def heightfield_mesh(
@@ -99,11 +122,15 @@ def heightfield_mesh(
     vertices[..., 1] = h
     vertices[..., 2] = zs[:, None]
     dz, dx = np.gradient(h, cell) if min(rows, cols) > 1 else (np.zeros_like(h), np.zeros_like(h))
+    inverse_length = dx * dx
+    inverse_length += dz * dz
+    inverse_length += np.float32(1.0)
+    np.sqrt(inverse_length, out=inverse_length)
+    np.divide(np.float32(1.0), inverse_length, out=inverse_length)
     normals = np.empty((rows, cols, 3), dtype=np.float32)
-    normals[..., 0] = -dx
-    normals[..., 1] = 1.0
-    normals[..., 2] = -dz
-    normals /= np.sqrt(np.einsum("ijk,ijk->ij", normals, normals))[..., None]
+    np.multiply(dx, -inverse_length, out=normals[..., 0])
+    normals[..., 1] = inverse_length
+    np.multiply(dz, -inverse_length, out=normals[..., 2])
     uvs = np.empty((rows, cols, 2), dtype=np.float32)
     uvs[..., 0] = np.linspace(0.0, 1.0, cols, dtype=np.float32)[None, :]
     uvs[..., 1] = np.linspace(0.0, 1.0, rows, dtype=np.float32)[:, None]
