@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ParamError
-from ..geometry import Mesh, merge_meshes
 from ..registry import Context
 from . import collisions
 from .elements import Bending, Membrane, build_bending, build_membrane
@@ -139,12 +138,5 @@ def collider_mesh(c: Collider, ctx: Context, key: str) -> tuple[np.ndarray, np.n
     if c.file is not None:
         vertices, faces, _ = read_mesh(ctx.path(f"{key}.file", c.file), f"{key}.file")
         return vertices, faces
-    try:
-        stage = ctx.lookup(c.object)
-    except KeyError:
-        raise ParamError(f"{key}.object", f"no object named {c.object!r} in the scene") from None
-    meshes = [p.geometry for p in stage.parts if isinstance(p.geometry, Mesh)]
-    if not meshes:
-        raise ParamError(f"{key}.object", f"object {c.object!r} has no triangle mesh to collide with")
-    merged = merge_meshes(meshes)
+    merged = ctx.mesh(f"{key}.object", c.object)
     return merged.vertices.astype(np.float64), merged.faces.astype(np.int64)
