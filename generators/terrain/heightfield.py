@@ -117,16 +117,24 @@ def fbm_spectrum(levels: int, hurst: float, rng: np.random.Generator, gaussian: 
                 block[...] = rng.standard_normal(block.shape, dtype=np.float32)
             else:
                 np.subtract(rng.random(block.shape, dtype=np.float32), half, out=block)
-    unit = np.sqrt(0.5) if gaussian else np.sqrt(0.5) * float(_SQRT12)
-    fy = np.fft.fftfreq(n, 1.0 / n).astype(np.float32)
-    fx = np.arange(n // 2 + 1, dtype=np.float32)
-    k2 = fy[:, None] ** 2 + fx[None, :] ** 2
-    k2[0, 0] = 1.0
-    amplitude = np.power(k2, np.float32(-(hurst + 1.0) / 2.0), out=k2)
-    amplitude *= np.float32(unit)
-    amplitude[0, 0] = 0.0
-    spectrum *= amplitude
+    parts *= _amplitude(n, hurst, np.sqrt(0.5) if gaussian else np.sqrt(0.5) * float(_SQRT12))[..., None]
     return spectrum
+
+
+def _amplitude(n: int, hurst: float, unit: float) -> np.ndarray:
+    """unit·|f|^-(H+1) on the rfft half-plane (n, n/2 + 1), 0 at f = 0; the power is computed on the
+    rows fy >= 0 only and mirrored, since |f| does not depend on the sign of fy."""
+    half = n // 2
+    fx = np.arange(half + 1, dtype=np.float32)
+    k2 = fx[:, None] ** 2 + fx[None, :] ** 2  # rows fy = 0..n/2
+    k2[0, 0] = 1.0
+    upper = np.power(k2, np.float32(-(hurst + 1.0) / 2.0), out=k2)
+    upper *= np.float32(unit)
+    upper[0, 0] = 0.0
+    amplitude = np.empty((n, half + 1), dtype=np.float32)
+    amplitude[: half + 1] = upper
+    amplitude[half + 1:] = upper[half - 1:0:-1]  # fy = -(n/2 - 1) .. -1
+    return amplitude
 
 
 def fbm_level(spectrum: np.ndarray, level: int) -> np.ndarray:
