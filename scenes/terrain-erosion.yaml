@@ -16,7 +16,7 @@ objects:
     params:
       grid: 257
       hurst: 1.0
-      height: 1.5
+      height: 2.2
       skirt: 0.3
       palette: {erosion_depth: 0.05}   # metres of cut or fill that show full scour / silt colour
       erosion: {type: droplets, iterations: 4, droplets: 60000, lifetime: 60, evaporation: 0.05, inertia: 0.2}

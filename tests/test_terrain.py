@@ -221,6 +221,8 @@ def test_octave_stages_add_one_octave_each():
     st = list(spec.stages(p, np.random.default_rng(0), Context()))
     assert p.octave_total() == 6 and spec.stage_count(p) == len(st) == 7  # 2·2^5 = 64 = 128/2 cells
     assert st[0].info["max_y"] == 0 and np.isclose(st[-1].info["max_y"], p.height)
+    assert np.allclose([s.info["min_y"] for s in st], 0, atol=1e-5)  # every stage rests on y = 0
+    assert all(a.info["max_y"] <= b.info["max_y"] for a, b in zip(st, st[1:]))  # ridged octaves only add
     assert all(s.info["grid"] == 129 for s in st)
 
 

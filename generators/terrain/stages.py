@@ -179,8 +179,10 @@ def fbm_stages(p: FbmParams, rng: np.random.Generator, ctx: Context) -> Iterator
         sums = list(noise.fbm_octaves(p.grid, p.hurst, p.lacunarity, octaves, p.frequency, rng))
     else:
         sums = list(noise.ridged_multifractal(p.grid, p.hurst, p.lacunarity, octaves, p.frequency, p.offset, p.gain, rng))
-    flat = np.full((p.grid, p.grid), sums[-1].min(), dtype=np.float32)
-    return _heightfield_stages(p, _chain(iter([flat, *sums[:-1]]), sums[-1]), sums[-1], rng)
+    lowest = sums[-1].min()
+    # the same vertical scale in every stage, each stage's lowest point at y = 0; stage 0 is flat
+    coarse = (np.full_like(sums[0], lowest), *(s - (s.min() - lowest) for s in sums[:-1]))
+    return _heightfield_stages(p, _chain(iter(coarse), sums[-1]), sums[-1], rng)
 
 
 def _chain(coarse: Iterator[np.ndarray], final: np.ndarray) -> Iterator[np.ndarray]:
