@@ -48,6 +48,11 @@ def _apply_overrides(scene: Any, **overrides: Any) -> Any:
     changes = {k: v for k, v in overrides.items() if v is not None}
     if not changes:
         return scene
+    r = scene.config.render
+    if "width" in changes and "height" not in changes:  # one side given: keep the aspect ratio
+        changes["height"] = max(8, round(changes["width"] * r.height / r.width))
+    elif "height" in changes and "width" not in changes:
+        changes["width"] = max(8, round(changes["height"] * r.width / r.height))
     try:
         render = RenderSettings.model_validate({**scene.config.render.model_dump(), **changes})
     except Exception as exc:  # pydantic.ValidationError
@@ -92,8 +97,8 @@ STAGES_HELP = "Stages to render: all, last, 3, 0,2,4 or start:stop:step (default
 @click.option("--stages", "stages", default=None, help=STAGES_HELP)
 @click.option("--frames", "frames", default=None, help="The same as --stages, under the name animators use.")
 @click.option("--spp", type=int, default=None, help="Samples per pixel.")
-@click.option("--width", type=int, default=None, help="Image width in pixels.")
-@click.option("--height", type=int, default=None, help="Image height in pixels.")
+@click.option("--width", type=int, default=None, help="Image width in pixels (alone: keeps the aspect ratio).")
+@click.option("--height", type=int, default=None, help="Image height in pixels (alone: keeps the aspect ratio).")
 @click.option("--variant", type=click.Choice(["auto", "cuda_ad_rgb", "llvm_ad_rgb", "scalar_rgb"]), default=None, help="Mitsuba variant (auto: the fastest that works here).")
 @click.option("--each", is_flag=True, help="Also render every object alone into OUT/<scene>/<object>/.")
 @click.option("--resume", is_flag=True, help="Skip stages whose image files are already complete.")

@@ -200,3 +200,10 @@ def test_check_passes_against_its_own_references_and_fails_on_a_change(koch: Pat
     koch.write_text(KOCH.replace("color: [0.8, 0.9, 1.0]", "color: [0.9, 0.2, 0.1]"))
     failed = run("check", koch, "--golden", golden)
     assert failed.exit_code == 1 and "FAIL" in failed.output
+
+
+def test_width_alone_keeps_the_aspect_ratio(koch: Path, tmp_path: Path) -> None:
+    assert run("render", koch, "--out", tmp_path, "--width", "96", "--stages", "0", "--quiet").exit_code == 0
+    from natsim.cli.outputs import read_png
+
+    assert read_png(tmp_path / "koch-cli" / "stage_0000.png").shape[:2] == (80, 96)
