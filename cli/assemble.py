@@ -17,6 +17,7 @@ from . import config as C
 from .framing import View
 from .materials import bsdf_dict, emitter_dict
 from .shapes import ShapeData
+from .yamlsource import ConfigError
 
 
 def _mi():
@@ -180,9 +181,12 @@ def build_scene(shapes: dict[str, ShapeData], view: View, render: C.RenderSettin
         "sensor": sensor_dict(view, render),
     }
     scene.update(light_dicts(lights, base_dir))
-    for key, shape in shapes.items():
-        scene[key] = make_shape(shape)
-    return mi.load_dict(scene)
+    try:
+        for key, shape in shapes.items():
+            scene[key] = make_shape(shape)
+        return mi.load_dict(scene)
+    except RuntimeError as exc:  # e.g. an environment map that is not an image
+        raise ConfigError(f"Mitsuba could not build the scene: {str(exc).strip().splitlines()[-1]}") from None
 
 
 def update_scene(params: Any, shapes: dict[str, ShapeData]) -> None:

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, ValidationError, field_validator, model_validator
 
 from natsim.generators.errors import ParamError
 from natsim.generators.registry import GeneratorSpec, Params, all_generators
@@ -17,13 +17,39 @@ from natsim.generators.registry import GeneratorSpec, Params, all_generators
 from .yamlsource import ConfigError, Location, Source, format_loc, load_source
 
 Vec3 = tuple[float, float, float]
-Color = Annotated[tuple[float, float, float], Field(description="linear RGB")]
+Unit = Annotated[float, Field(ge=0, le=1)]
+Reflectance = Annotated[tuple[Unit, Unit, Unit], Field(description="linear RGB albedo, each in [0, 1]")]
+NonNegative = Annotated[float, Field(ge=0)]
+Color = Annotated[tuple[NonNegative, NonNegative, NonNegative], Field(description="linear RGB, >= 0")]
+Intensity = Union[NonNegative, Color]
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
-MAX_PIXELS = 16384 * 16384
+MAX_STAGES = 100_000  # per object: more is a runaway config, not a render job
+
+
+def _nonzero_vector(v: Vec3) -> Vec3:
+    if sum(x * x for x in v) < 1e-18:
+        raise ValueError("must not be the zero vector")
+    return v
+
+
+def _distinct(position: Vec3, target: Vec3) -> None:
+    if sum((a - b) ** 2 for a, b in zip(position, target)) < 1e-18:
+        raise ValueError("position and look_at are the same point, so there is no direction to look in")
+
+
+def conductor_names() -> set[str]:
+    """The metals Mitsuba has measured IOR data for (its data/ior folder)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("mitsuba")
+    if spec is None or not spec.submodule_search_locations:
+        return set()
+    folder = Path(list(spec.submodule_search_locations)[0]) / "data" / "ior"
+    return {p.name[: -len(".eta.spd")] for p in folder.glob("*.eta.spd")} | {"none"}
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 # ------------------------------------------------------------------ render / camera
@@ -53,13 +79,20 @@ class Camera(Strict):
     view: Literal["auto", "front", "three_quarter", "top"] = "auto"
     margin: float = Field(1.1, ge=0.5, le=10)
 
+    @model_validator(mode="after")
+    def _looks_somewhere(self) -> "Camera":
+        if self.position is not None and self.look_at is not None:
+            _distinct(self.position, self.look_at)
+        _nonzero_vector(self.up)
+        return self
+
 
 # ------------------------------------------------------------------ lights
 
 
 class ConstantLight(Strict):
     type: Literal["constant"]
-    radiance: float | Color = 0.3
+    radiance: Intensity = 0.3
 
 
 class EnvironmentLight(Strict):
@@ -71,7 +104,12 @@ class EnvironmentLight(Strict):
 class DirectionalLight(Strict):
     type: Literal["directional"]
     direction: Vec3 = (-1.0, -1.0, -1.0)
-    irradiance: float | Color = 3.0
+    irradiance: Intensity = 3.0
+
+    @field_validator("direction")
+    @classmethod
+    def _nonzero(cls, direction: Vec3) -> Vec3:
+        return _nonzero_vector(direction)
 
 
 class SkyLight(Strict):
@@ -89,7 +127,7 @@ class SkyLight(Strict):
 class PointLight(Strict):
     type: Literal["point"]
     position: Vec3
-    intensity: float | Color = 10.0
+    intensity: Intensity = 10.0
 
 
 class AreaLight(Strict):
@@ -99,7 +137,12 @@ class AreaLight(Strict):
     position: Vec3
     look_at: Vec3 = (0.0, 0.0, 0.0)
     size: float = Field(1.0, gt=0)
-    radiance: float | Color = 10.0
+    radiance: Intensity = 10.0
+
+    @model_validator(mode="after")
+    def _facing(self) -> "AreaLight":
+        _distinct(self.position, self.look_at)
+        return self
 
 
 Light = Annotated[
@@ -112,13 +155,13 @@ Light = Annotated[
 
 class Diffuse(Strict):
     type: Literal["diffuse"]
-    color: Color = (0.7, 0.7, 0.7)
+    color: Reflectance = (0.7, 0.7, 0.7)
     two_sided: bool = False
 
 
 class Plastic(Strict):
     type: Literal["plastic"]
-    color: Color = (0.5, 0.5, 0.5)
+    color: Reflectance = (0.5, 0.5, 0.5)
     roughness: float = Field(0.0, ge=0, le=1)
     two_sided: bool = False
 
@@ -128,6 +171,15 @@ class Conductor(Strict):
 
     type: Literal["conductor"]
     metal: str = "Au"
+
+    @field_validator("metal")
+    @classmethod
+    def _known_metal(cls, metal: str) -> str:
+        known = conductor_names()
+        if known and metal not in known:
+            hint = _did_you_mean(metal, known)
+            raise ValueError(f"unknown metal {metal!r}.{hint} Mitsuba knows: {', '.join(sorted(known))}")
+        return metal
     roughness: float = Field(0.0, ge=0, le=1)
     two_sided: bool = False
 
@@ -136,7 +188,7 @@ class Dielectric(Strict):
     type: Literal["dielectric"]
     ior: float = Field(1.5, ge=1.0, le=4.0)
     roughness: float = Field(0.0, ge=0, le=1)
-    tint: Color = (1.0, 1.0, 1.0)
+    tint: Reflectance = (1.0, 1.0, 1.0)
 
 
 class Emissive(Strict):
@@ -157,8 +209,8 @@ class Checker(Strict):
     """A checkerboard over the mesh UVs (cloth, ground)."""
 
     type: Literal["checker"]
-    color: Color = (0.8, 0.2, 0.15)
-    color2: Color = (0.9, 0.85, 0.75)
+    color: Reflectance = (0.8, 0.2, 0.15)
+    color2: Reflectance = (0.9, 0.85, 0.75)
     scale: float = Field(10.0, gt=0)
     two_sided: bool = True
 
@@ -174,7 +226,7 @@ Material = Annotated[
 class Transform(Strict):
     translate: Vec3 = (0.0, 0.0, 0.0)
     rotate: Vec3 = Field((0.0, 0.0, 0.0), description="degrees about X, Y, Z")
-    scale: float | Vec3 = 1.0
+    scale: PositiveFloat | tuple[PositiveFloat, PositiveFloat, PositiveFloat] = 1.0
 
 
 class SceneObject(Strict):
@@ -288,10 +340,23 @@ def load_scene(path: str | Path) -> Scene:
             plans.append(_plan_object(source, animation, obj, i, generators))
         except ConfigError as exc:
             problems.append(exc.message)
+    if config is not None:
+        problems += _missing_files(source, config)
     if problems:
         raise ConfigError("\n".join(problems))
     assert config is not None
     return Scene(source, config, tuple(plans))
+
+
+def _missing_files(source: Source, config: SceneConfig) -> list[str]:
+    """Files the scene itself names (environment maps) that cannot be read."""
+    problems = []
+    for i, light in enumerate(config.lights or []):
+        if light.type == "environment":
+            path = (source.path.resolve().parent / light.filename).resolve()
+            if not path.is_file():
+                problems.append(f"{source.where(('lights', i, 'filename'))}: environment map not found: {light.filename} (looked for {path}).")
+    return problems
 
 
 def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
@@ -341,6 +406,10 @@ def _plan_object(source: Source, animation: Animation, obj: SceneObject, i: int,
         params = spec.params.model_validate(values)
     except ValidationError as exc:
         raise ConfigError(_explain(source, exc, spec.params, loc + ("params",))) from None
+    count = spec.stage_count(params)
+    if count > MAX_STAGES:
+        unit = "frames" if spec.animated else "iterations"
+        raise ConfigError(f"{source.where(loc + ('params',))}: {obj.name!r} would have {count:,} stages, more than the {MAX_STAGES:,} natsim accepts for one object; lower its {unit}.")
     return ObjectPlan(obj, spec, params, i)
 
 
@@ -414,28 +483,46 @@ def _step(tp: Any, part: Any) -> Any:
 
 
 _TAG_LOC = re.compile(r"^(constant|environment|directional|sky|point|area|diffuse|plastic|conductor|dielectric|emissive|vertex_color|checker)$")
+_TYPE_LABEL = re.compile(r"^(bool|int|float|str|none|list\[.*|tuple\[.*|dict\[.*|literal\[.*|constrained-.*|function-.*|[A-Z]\w*)$")
+
+
+def _user_loc(raw_loc: Location) -> Location:
+    """The key path a user wrote: pydantic's union tags and branch labels dropped."""
+    keep = []
+    for i, part in enumerate(raw_loc):
+        inner = i < len(raw_loc) - 1
+        if isinstance(part, str) and inner and (_TYPE_LABEL.match(part) or (_TAG_LOC.match(part) and i > 0)):
+            continue
+        if isinstance(part, str) and not inner and _TYPE_LABEL.match(part) and i > 0:
+            continue
+        keep.append(part)
+    return tuple(keep)
 
 
 def _explain(source: Source, exc: ValidationError, model: Any, prefix: Location) -> str:
-    """One line per pydantic error: file:line: key.path: what is wrong (and a hint)."""
-    lines = []
+    """One line per problem: file:line: key.path: what is wrong (and a hint)."""
+    by_loc: dict[Location, list[str]] = {}
     for err in exc.errors(include_url=False):
         raw_loc = tuple(err["loc"])
-        # Discriminated unions add the tag ('lights', 0, 'sky', 'elevation'): drop it for the user.
-        user_loc = tuple(p for i, p in enumerate(raw_loc) if not (isinstance(p, str) and _TAG_LOC.match(p) and i < len(raw_loc) - 1))
-        full = prefix + user_loc
+        full = prefix + _user_loc(raw_loc)
         kind, msg = err["type"], err["msg"]
         if kind == "extra_forbidden":
-            hint = _did_you_mean(raw_loc[-1], _fields_at(model, raw_loc[:-1]))
             allowed = _fields_at(model, raw_loc[:-1])
+            hint = _did_you_mean(raw_loc[-1], allowed)
             known = f" Known keys: {', '.join(allowed)}." if allowed and not hint else ""
-            lines.append(f"{source.where(full)}: unknown key {raw_loc[-1]!r}.{hint}{known}")
+            text = f"unknown key {raw_loc[-1]!r}.{hint}{known}"
+        elif kind == "missing" and isinstance(full[-1], int):
+            full, text = full[:-1], "needs 3 values (x, y, z or r, g, b), got fewer."
         elif kind == "missing":
-            lines.append(f"{source.where(full[:-1])}: missing required key {full[-1]!r}.")
+            full, text = full[:-1], f"missing required key {full[-1]!r}."
         elif kind == "union_tag_invalid":
-            lines.append(f"{source.where(full + ('type',))}: {msg}.")
+            full, text = full + ("type",), f"{msg}."
         else:
             got = err.get("input")
             shown = "" if isinstance(got, (dict, list)) else f" (got {got!r})"
-            lines.append(f"{source.where(full)}: {msg}{shown}.")
+            text = f"{msg}{shown}."
+        by_loc.setdefault(full, [])
+        if text not in by_loc[full]:
+            by_loc[full].append(text)
+    lines = [f"{source.where(loc)}: {' Or: '.join(texts)}" for loc, texts in by_loc.items()]
     return "\n".join(dict.fromkeys(lines))

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import functools
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any, Callable
@@ -12,6 +13,7 @@ import click
 from .yamlsource import ConfigError
 
 EXIT_BAD_INPUT = 2
+EXIT_INTERNAL = 1
 
 
 def _fail(message: str) -> None:
@@ -31,6 +33,12 @@ def friendly(command: Callable) -> Callable:
         except KeyboardInterrupt:
             click.echo("\ninterrupted: finished outputs are complete; run again with --resume to continue.", err=True)
             sys.exit(130)
+        except Exception as exc:  # noqa: BLE001 - the last line of defence: one paragraph, not a traceback
+            if os.environ.get("NATSIM_DEBUG"):
+                raise
+            click.echo(f"error: natsim failed unexpectedly ({type(exc).__name__}: {exc}). Finished outputs are intact. "
+                       "Set NATSIM_DEBUG=1 to see the traceback, and please report it.", err=True)
+            sys.exit(EXIT_INTERNAL)
 
     return wrapper
 

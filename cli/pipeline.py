@@ -127,7 +127,7 @@ def select_stages(spec: Any, count: int, origin: str) -> list[int]:
     """Resolve a stage selection against ``count`` stages (python slice semantics for "a:b:c")."""
     valid = f"the scene has {count} stage{'s' if count != 1 else ''} (0..{count - 1})"
     if spec == "all":
-        return list(range(count))
+        return list(range(count))  # count is capped per object (config.MAX_STAGES)
     if spec == "last":
         return [count - 1]
     if isinstance(spec, bool):
@@ -149,10 +149,10 @@ def select_stages(spec: Any, count: int, origin: str) -> list[int]:
                 raise ConfigError(f"{origin}: the step of {spec!r} must not be 0.")
             if start is not None and start >= count:
                 raise ConfigError(f"{origin}: stages {spec!r} start past the end: {valid}.")
-            chosen = list(range(count))[slice(start, stop, step)]
+            chosen = range(count)[slice(start, stop, step)]
             if not chosen:
                 raise ConfigError(f"{origin}: stages {spec!r} select nothing: {valid}.")
-            return chosen
+            return sorted(chosen)  # stages are generated in order; render them in order too
     bad = [i for i in spec if not isinstance(i, int) or isinstance(i, bool) or i < 0 or i >= count]
     if bad:
         raise ConfigError(f"{origin}: stage {bad[0]!r} is out of range: {valid}.")

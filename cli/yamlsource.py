@@ -49,16 +49,37 @@ def format_loc(loc: Location) -> str:
     return text
 
 
-def _walk(node: yaml.Node, loc: Location, lines: dict[Location, int]) -> None:
+MAX_VALUES = 200_000  # a config expanding past this (YAML aliases of aliases) is refused
+
+
+def _expanded_size(node: yaml.Node, memo: dict[int, int]) -> int:
+    """How many values the document holds once aliases are expanded (memoised, so it is cheap)."""
+    key = id(node)
+    if key not in memo:
+        memo[key] = 1  # a cycle counts once
+        if isinstance(node, yaml.MappingNode):
+            memo[key] = 1 + sum(_expanded_size(k, memo) + _expanded_size(v, memo) for k, v in node.value)
+        elif isinstance(node, yaml.SequenceNode):
+            memo[key] = 1 + sum(_expanded_size(v, memo) for v in node.value)
+    return memo[key]
+
+
+def _walk(node: yaml.Node, loc: Location, lines: dict[Location, int], path: Path) -> None:
     if isinstance(node, yaml.MappingNode):
+        first: dict[Any, int] = {}
         for key_node, value_node in node.value:
+            line = key_node.start_mark.line + 1
+            if key_node.value in first:
+                where = format_loc(loc + (key_node.value,))
+                raise ConfigError(f"{path}:{line}: {where}: duplicate key {key_node.value!r} (first given on line {first[key_node.value]}); give each key once.")
+            first[key_node.value] = line
             child = loc + (key_node.value,)
-            lines[child] = key_node.start_mark.line + 1
-            _walk(value_node, child, lines)
+            lines[child] = line
+            _walk(value_node, child, lines, path)
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
             lines[loc + (i,)] = item.start_mark.line + 1
-            _walk(item, loc + (i,), lines)
+            _walk(item, loc + (i,), lines, path)
 
 
 def load_source(path: str | Path) -> Source:
@@ -72,6 +93,9 @@ def load_source(path: str | Path) -> Source:
         raise ConfigError(f"{path}: cannot read the config file ({exc}).") from None
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
+        size = 0 if node is None else _expanded_size(node, {})
+        if size > MAX_VALUES:
+            raise ConfigError(f"{path}: the config expands to {size:,} values (YAML aliases repeating aliases); natsim refuses more than {MAX_VALUES:,}.")
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
@@ -80,7 +104,7 @@ def load_source(path: str | Path) -> Source:
         raise ConfigError(f"{path}{line}: invalid YAML: {problem}.") from None
     lines: dict[Location, int] = {(): 1}
     if node is not None:
-        _walk(node, (), lines)
+        _walk(node, (), lines, path)
     if not isinstance(data, dict):
         raise ConfigError(f"{path}:1: the config must be a YAML mapping (keys like scene, objects, render), not {type(data).__name__}.")
     return Source(path, data, lines)

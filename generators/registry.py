@@ -21,9 +21,9 @@ DEFAULT_MAX_BYTES = 4 * 2**30
 
 
 class Params(BaseModel):
-    """Base of every generator's parameter model: unknown keys are errors."""
+    """Base of every generator's parameter model: unknown keys, infinities and NaN are errors."""
 
-    model_config = ConfigDict(extra="forbid", arbitrary_types_allowed=True)
+    model_config = ConfigDict(extra="forbid", arbitrary_types_allowed=True, allow_inf_nan=False)
 
 
 def _no_objects(name: str) -> Stage:
