@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import platform
 import sys
@@ -125,12 +126,18 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
     selected = run.select(options.stages if options.stages is not None else cfg.stages, origin)
     index, count = options.shard
     selected = selected[index - 1 :: count]
-    if not selected:
-        raise ConfigError(f"--shard {index}/{count}: this shard has no stages to render.")
     variant, warning = choose_variant(cfg.render.variant)
     if warning:
         echo(warning)
     activate(variant)
+    config_sha256 = hashlib.sha256(scene.source.path.read_bytes()).hexdigest()
+    settings = {"config_sha256": config_sha256, "render": cfg.render.model_dump(mode="json"), "variant": variant, "each": options.each}
+    settings_sha256 = hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()
+    finished = _finished_files(folder, settings_sha256) if options.resume else {}
+    manifest_name = "manifest.json" if count == 1 else f"manifest.shard-{index}-of-{count}.json"
+    if not selected:
+        echo(f"{cfg.scene}: shard {index}/{count} has no stages to render (the scene has fewer selected stages than shards).")
+        return {"scene": cfg.scene, "variant": variant, "stages_selected": [], "stages": []}
 
     t0 = time.perf_counter()
     needs_bbox = cfg.camera.position is None or (cfg.ground_plane is not None and (cfg.ground_plane.height is None or cfg.ground_plane.size is None))
@@ -159,8 +166,8 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
             for name, target in targets:
                 stem = target / f"stage_{world.index:04d}"
                 files = [stem.with_suffix(f".{fmt}") for fmt in cfg.render.formats]
-                if options.resume and all(f.is_file() for f in files):
-                    records.append({"stage": world.index, "object": name, "skipped": True, "files": _hashes(files)})
+                if options.resume and _hashes(folder, files) == finished.get((world.index, name)):
+                    records.append({"stage": world.index, "object": name, "skipped": True, "files": finished[(world.index, name)]})
                     continue
                 shapes = world_shapes(cfg, world, name, ground, view.position)
                 image, timing = render_passes(renderers[name], shapes, cfg.seed + world.index)
@@ -170,7 +177,7 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
                 if "png" in cfg.render.formats:
                     write_png(stem.with_suffix(".png"), to_srgb8(image, cfg.render.exposure, cfg.render.tonemap))
                 timing = {"generate": generated, **timing, "write": time.perf_counter() - t_write}
-                records.append({"stage": world.index, "object": name, "seconds": {k: round(v, 4) for k, v in timing.items()}, "files": _hashes(files)})
+                records.append({"stage": world.index, "object": name, "seconds": {k: round(v, 4) for k, v in timing.items()}, "files": _hashes(folder, files)})
             if bar is not None:
                 bar.update(1)
             gen_start = time.perf_counter()
@@ -181,7 +188,8 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
     manifest = {
         "scene": cfg.scene,
         "config": str(scene.source.path),
-        "config_sha256": hashlib.sha256(scene.source.path.read_bytes()).hexdigest(),
+        "config_sha256": config_sha256,
+        "settings_sha256": settings_sha256,
         "seed": cfg.seed,
         "variant": variant,
         "versions": _versions(),
@@ -192,15 +200,19 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
         "objects": [{"name": p.config.name, "generator": p.spec.name, "stages": run.stage_count(p), "dimension": _dimension(p)} for p in scene.objects],
         "stages": records,
     }
-    write_json(folder / "manifest.json", manifest)
-    if "png" in cfg.render.formats:
+    write_json(folder / manifest_name, manifest)
+    if "png" in cfg.render.formats and count == 1:
         _write_previews(folder, selected, any(p.spec.animated for p in scene.objects), cfg.animation.fps, options)
     return manifest
 
 
 def _write_previews(folder: Path, selected: list[int], animated: bool, fps: float, options: RenderOptions) -> None:
-    pngs = [folder / f"stage_{k:04d}.png" for k in selected]
-    images = [read_png(p) for p in pngs if p.is_file()]
+    images = []
+    for k in selected:
+        try:
+            images.append(read_png(folder / f"stage_{k:04d}.png"))
+        except (OSError, ValueError):
+            continue  # a stage that was not rendered, or is not a readable PNG
     if len(images) > 1:
         step = -(-len(images) // 36)  # at most 36 thumbnails
         write_png(folder / "contact_sheet.png", contact_sheet(images[::step]))
@@ -208,8 +220,25 @@ def _write_previews(folder: Path, selected: list[int], animated: bool, fps: floa
             write_gif(folder / "preview.gif", images, fps)
 
 
-def _hashes(files: list[Path]) -> dict[str, str]:
-    return {f.name: file_hash(f) for f in files if f.is_file()}
+def _hashes(folder: Path, files: list[Path]) -> dict[str, str]:
+    """SHA-256 of each file that exists, by its path relative to the scene folder."""
+    return {f.relative_to(folder).as_posix(): file_hash(f) for f in files if f.is_file()}
+
+
+def _finished_files(folder: Path, settings_sha256: str) -> dict[tuple[int, str | None], dict[str, str]]:
+    """Files that earlier runs with the same config and settings wrote, with their hashes
+    (from manifest.json and the shard manifests): what --resume may keep."""
+    finished: dict[tuple[int, str | None], dict[str, str]] = {}
+    for path in sorted(folder.glob("manifest*.json")):
+        try:
+            manifest = json.loads(path.read_text())
+        except (OSError, ValueError):
+            continue
+        if manifest.get("settings_sha256") != settings_sha256:
+            continue
+        for record in manifest.get("stages", []):
+            finished[(record["stage"], record["object"])] = record["files"]
+    return finished
 
 
 def _dimension(plan: C.ObjectPlan) -> float | None:

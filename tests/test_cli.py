@@ -71,16 +71,35 @@ def test_each_renders_objects_alone_and_resume_skips_complete_stages(tmp_path: P
     for sub in ("", "flake", "tri"):
         assert (out / "koch-cli" / sub / "stage_0002.png").is_file()
     before = (out / "koch-cli" / "stage_0000.png").stat().st_mtime_ns
-    assert run("render", config, "--out", out, "--stages", "0,2", "--resume", "--quiet").exit_code == 0
+    assert run("render", config, "--out", out, "--each", "--stages", "0,2", "--resume", "--quiet").exit_code == 0
     manifest = json.loads((out / "koch-cli" / "manifest.json").read_text())
     assert all(r.get("skipped") for r in manifest["stages"])
+    assert any("flake/stage_0002.png" in r["files"] for r in manifest["stages"])
     assert (out / "koch-cli" / "stage_0000.png").stat().st_mtime_ns == before
 
 
-def test_shard_renders_its_share(koch: Path, tmp_path: Path) -> None:
-    assert run("render", koch, "--out", tmp_path, "--shard", "2/2", "--quiet").exit_code == 0
-    names = sorted(p.name for p in (tmp_path / "koch-cli").glob("stage_*.png"))
-    assert names == ["stage_0001.png", "stage_0003.png"]
+def test_resume_renders_again_what_is_damaged_or_was_made_with_other_settings(koch: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    folder = out / "koch-cli"
+    assert run("render", koch, "--out", out, "--stages", "0:3", "--quiet").exit_code == 0
+    (folder / "stage_0001.png").write_bytes(b"garbage")
+    assert run("render", koch, "--out", out, "--stages", "0:3", "--resume", "--quiet").exit_code == 0
+    skipped = {r["stage"]: r.get("skipped", False) for r in json.loads((folder / "manifest.json").read_text())["stages"]}
+    assert skipped == {0: True, 1: False, 2: True}
+    assert run("render", koch, "--out", out, "--stages", "0:3", "--resume", "--spp", "2", "--quiet").exit_code == 0
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert not any(r.get("skipped") for r in manifest["stages"]), "other settings: nothing may be kept"
+
+
+def test_shards_render_their_share_with_a_manifest_each(koch: Path, tmp_path: Path) -> None:
+    for shard in ("1/2", "2/2", "7/9"):
+        assert run("render", koch, "--out", tmp_path, "--shard", shard, "--quiet").exit_code == 0
+    folder = tmp_path / "koch-cli"
+    assert sorted(p.name for p in folder.glob("stage_*.png")) == [f"stage_{k:04d}.png" for k in range(4)]
+    first = json.loads((folder / "manifest.shard-1-of-2.json").read_text())
+    second = json.loads((folder / "manifest.shard-2-of-2.json").read_text())
+    assert first["stages_selected"] == [0, 2] and second["stages_selected"] == [1, 3]
+    assert not (folder / "manifest.json").exists()
 
 
 def test_inspect_json_reports_koch_segment_counts(koch: Path) -> None:
