@@ -61,28 +61,43 @@ def compare_images(name: str, reference: np.ndarray, test: np.ndarray) -> Compar
 
 
 def check_scene(scene: C.Scene, golden: Path, out: Path | None, update: bool) -> list[Comparison]:
-    """Render ``scene`` at the references' size and compare every stage that has a reference."""
+    """Render the stages the config selects at the references' size and compare each with its
+    reference; a selected stage without a reference, or a reference of a stage the config does
+    not select, fails too."""
     from .job import RenderOptions, render_scene
+    from .pipeline import SceneRun
 
     references = sorted(golden.glob("stage_*.png"))
     if not references and not update:
         raise ConfigError(f"--golden: no reference images stage_*.png in {golden} (run with --update to create them).")
+    selected = SceneRun(scene).select(scene.config.stages, scene.source.where(("stages",)))
     scene = _at_reference_size(scene, references)
-    stages = ",".join(str(int(p.stem.split("_")[1])) for p in references) if references and not update else None
+    results = []
     with tempfile.TemporaryDirectory(prefix="natsim-check-") as tmp:
         root = out or Path(tmp)
-        manifest = render_scene(scene, RenderOptions(out=root, stages=stages, progress=False, gif=False), lambda m: None)
-        results = []
-        for k in manifest["stages_selected"]:
+        render_scene(scene, RenderOptions(out=root, stages=",".join(map(str, selected)), progress=False, gif=False), lambda m: None)
+        for k in selected:
             name = f"stage_{k:04d}.png"
             test = read_png(root / scene.config.scene / name)
-            reference_path = golden / name
-            result = compare_images(name, read_png(reference_path), test) if reference_path.is_file() else Comparison(name, 1, 1, 1, "no reference")
+            result = _compare_with(golden / name, test)
             if update and not result.passed:
-                write_png(reference_path, test)
+                write_png(golden / name, test)
                 result = Comparison(name, result.mean_flip, result.p99_flip, result.failing_fraction, result.note or "was failing", updated=True)
             results.append(result)
+    for path in references:
+        if int(path.stem.split("_")[1]) not in selected:
+            results.append(Comparison(path.name, 1.0, 1.0, 1.0, "a reference for a stage the config does not select"))
     return results
+
+
+def _compare_with(reference: Path, test: np.ndarray) -> Comparison:
+    if not reference.is_file():
+        return Comparison(reference.name, 1.0, 1.0, 1.0, "no reference image")
+    try:
+        expected = read_png(reference)
+    except (OSError, ValueError) as exc:
+        return Comparison(reference.name, 1.0, 1.0, 1.0, f"cannot read the reference ({exc})")
+    return compare_images(reference.name, expected, test)
 
 
 def _at_reference_size(scene: C.Scene, references: list[Path]) -> C.Scene:

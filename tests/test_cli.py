@@ -226,3 +226,17 @@ def test_width_alone_keeps_the_aspect_ratio(koch: Path, tmp_path: Path) -> None:
     from natsim.cli.outputs import read_png
 
     assert read_png(tmp_path / "koch-cli" / "stage_0000.png").shape[:2] == (80, 96)
+
+
+def test_check_fails_on_missing_extra_and_unreadable_references(koch: Path, tmp_path: Path) -> None:
+    golden = tmp_path / "golden"
+    assert run("check", koch, "--golden", golden, "--update").exit_code == 0
+    (golden / "stage_0003.png").unlink()
+    result = run("check", koch, "--golden", golden)
+    assert result.exit_code == 1 and "no reference image" in result.output
+    assert run("check", koch, "--golden", golden, "--update").exit_code == 0
+    (golden / "stage_0001.png").write_bytes(b"junk")
+    (golden / "stage_0009.png").write_bytes((golden / "stage_0000.png").read_bytes())
+    result = run("check", koch, "--golden", golden)
+    assert result.exit_code == 1
+    assert "cannot read the reference" in result.output and "does not select" in result.output
