@@ -197,3 +197,12 @@ def test_unreadable_collider_mesh(tmp_path):
     with pytest.raises(ParamError):
         build(ClothParams(frames=1, colliders=[{"type": "mesh", "file": "missing.obj"}]), np.random.default_rng(0),
               Context(base_dir=tmp_path))
+
+
+def test_a_grid_too_big_to_simulate_is_refused_before_allocating():
+    from natsim.generators.errors import BudgetError
+
+    params = ClothParams(resolution=(100_000, 100_000))
+    with pytest.raises(BudgetError) as refused:
+        next(iter(GENERATORS["cloth"].stages(params, np.random.default_rng(0), Context())))
+    assert refused.value.key == "resolution" and "MiB" in refused.value.message

@@ -16,12 +16,13 @@ from .constraints import components
 from .model import build, collider_mesh
 from .params import ClothParams
 from .presets import PRESETS
-from .render import check_budget, cloth_mesh, collider_parts
+from .render import check_budget, check_grid_budget, cloth_mesh, collider_parts
 from .simulate import Simulation
 
 
 def cloth_stages(params: ClothParams, rng: np.random.Generator, ctx: Context) -> Iterator[Stage]:
     """Simulate the cloth and yield every frame, starting with the rest state at t = 0."""
+    check_grid_budget(params, ctx.max_bytes)
     model = build(params, rng, ctx)
     check_budget(params, len(model.sheet.positions), len(model.sheet.faces), ctx.max_bytes)
     sim = Simulation(params, model)

@@ -20,6 +20,20 @@ def estimate_bytes(vertex_count: int, face_count: int, subdivisions: int) -> int
     return vertices * (12 + 12 + 8) + faces * 12
 
 
+SIMULATION_BYTES_PER_PARTICLE = 1024  # state, springs, constraint colours and scratch (measured ~900 B with XPBD)
+
+
+def check_grid_budget(params: ClothParams, max_bytes: int) -> None:
+    """Refuse, before anything is allocated, a grid whose simulation would exceed the budget."""
+    if params.mesh is not None:
+        return  # a mesh file's size is known only once it is read; check_budget covers it
+    rows, cols = params.resolution
+    need = rows * cols * SIMULATION_BYTES_PER_PARTICLE
+    if need > max_bytes:
+        raise BudgetError("resolution", f"a {rows} x {cols} cloth needs about {need / 2**20:,.0f} MiB to simulate "
+                          f"(budget {max_bytes / 2**20:,.0f} MiB): lower resolution")
+
+
 def check_budget(params: ClothParams, vertex_count: int, face_count: int, max_bytes: int) -> None:
     """BudgetError with the estimate when a frame would exceed the budget."""
     need = estimate_bytes(vertex_count, face_count, params.render_subdivisions)
