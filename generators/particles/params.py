@@ -216,7 +216,7 @@ class ParticleParams(Params):
 
     fps: float = Field(24.0, gt=0)
     frames: int = Field(48, ge=1, description="number of frames (stages)")
-    preroll: float = Field(0.0, ge=0, description="seconds simulated before frame 0 (a fire already burning)")
+    preroll: float = Field(0.0, ge=0, le=600, description="seconds simulated before frame 0 (a fire already burning)")
     substeps: int = Field(4, ge=1, le=256, description="integration steps per frame")
     subframe_birth: bool = Field(True, description="spread births over the frame interval (no layered sheets)")
 

@@ -26,8 +26,8 @@ class Erosion(Params):
 
     type: Literal["thermal", "hydraulic", "droplets"] = Field(
         "thermal", description="talus-angle slumping, grid rain and rivers (pipe model), or rain droplets (Beyer 2015)")
-    iterations: int = Field(4, ge=0, description="erosion stages after the last refinement stage")
-    steps: int = Field(50, ge=1, description="thermal, hydraulic: time steps per erosion stage")
+    iterations: int = Field(4, ge=0, le=1000, description="erosion stages after the last refinement stage")
+    steps: int = Field(50, ge=1, le=100_000, description="thermal, hydraulic: time steps per erosion stage")
     talus: float = Field(30.0, gt=0, lt=90, description="thermal: angle of repose in degrees")
     rate: float = Field(0.5, gt=0, le=0.5, description="thermal: fraction of the excess moved per step (Musgrave's c)")
     rain: float = Field(0.002, ge=0, description="hydraulic: water added per step, metres")
@@ -35,8 +35,8 @@ class Erosion(Params):
     dissolve: float = Field(0.02, gt=0, le=1, description="hydraulic: fraction of the capacity deficit eroded per step (K_s)")
     deposit: float = Field(0.1, gt=0, le=1, description="hydraulic: fraction of the capacity excess deposited per step (K_d)")
     evaporation: float = Field(0.02, ge=0, lt=1, description="hydraulic, droplets: fraction of the water evaporated per step")
-    droplets: int = Field(20000, ge=1, description="droplets: rain drops per erosion stage")
-    lifetime: int = Field(40, ge=1, description="droplets: most steps (one cell each) a drop runs")
+    droplets: int = Field(20000, ge=1, le=10_000_000, description="droplets: rain drops per erosion stage")
+    lifetime: int = Field(40, ge=1, le=10_000, description="droplets: most steps (one cell each) a drop runs")
     inertia: float = Field(0.05, ge=0, lt=1, description="droplets: how much a drop keeps its direction (0: follows the gradient)")
     carry: float = Field(4.0, gt=0, description="droplets: sediment capacity factor K in max(−Δh, min_slope)·speed·water·K")
     min_slope: float = Field(0.01, ge=0, description="droplets: least slope in the capacity (drops on flats still carry)")
