@@ -115,7 +115,7 @@ def _export_xml(scene: C.Scene, run: SceneRun, folder: Path, selected: list[int]
     import mitsuba as mi
 
     cfg = scene.config
-    variant, _ = choose_variant(cfg.render.variant)
+    variant, _ = choose_variant(cfg.render.variant, scene.source.where(("render", "variant")))
     activate(variant)
     worlds = [w for w in iterate_scene(run, selected[-1]) if w.index in selected]
     bbox = scene_bbox([s for w in worlds[-1:] for s in w.by_object.values()])
@@ -137,7 +137,7 @@ def _export_xml(scene: C.Scene, run: SceneRun, folder: Path, selected: list[int]
             relative = f"meshes/stage_{world.index:04d}/{key}.{'ply' if shape.kind == 'mesh' else 'txt'}"
             if shape.kind == "mesh":
                 write_ply(folder / relative, shape.positions, shape.indices, shape.normals, shape.uvs, shape.attributes.get("vertex_color"))
-                entry: dict[str, Any] = {"type": "ply", "filename": relative}
+                entry: dict[str, Any] = {"type": "ply", "filename": relative, "face_normals": shape.normals is None}
             else:
                 (folder / relative).parent.mkdir(parents=True, exist_ok=True)
                 write_curve_file(folder / relative, shape.positions, shape.indices)

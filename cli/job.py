@@ -126,7 +126,7 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
     selected = run.select(options.stages if options.stages is not None else cfg.stages, origin)
     index, count = options.shard
     selected = selected[index - 1 :: count]
-    variant, warning = choose_variant(cfg.render.variant)
+    variant, warning = choose_variant(cfg.render.variant, scene.source.where(("render", "variant")))
     if warning:
         echo(warning)
     activate(variant)

@@ -172,12 +172,28 @@ def _short(value: Any) -> str:
 @click.argument("config", type=click.Path(dir_okay=False))
 @friendly
 def validate(config: str) -> None:
-    """Check CONFIG and explain every problem (exit code 2 if there is one)."""
+    """Check CONFIG and explain every problem (exit code 2 if there is one).
+
+    Besides the schema, this generates every stage (the first frame of simulations), so
+    missing files and stages over the memory budget are found before a render starts.
+    """
     from .pipeline import SceneRun
 
     scene = _load(config)
     run = SceneRun(scene)
-    run.select(scene.config.stages, scene.source.where(("stages",)))
+    problems = []
+    try:
+        run.select(scene.config.stages, scene.source.where(("stages",)))
+    except ConfigError as exc:
+        problems.append(exc.message)
+    for plan in scene.objects:
+        try:
+            for _ in run.stages(plan, 0 if plan.spec.animated else None):
+                pass
+        except ConfigError as exc:
+            problems.append(exc.message)
+    if problems:
+        raise ConfigError("\n".join(problems))
     click.echo(f"{config}: ok ({len(scene.objects)} object(s), {run.scene_stage_count} stage(s)).")
 
 

@@ -28,7 +28,7 @@ def _cuda_usable() -> bool:
         return False
 
 
-def choose_variant(requested: str) -> tuple[str, str | None]:
+def choose_variant(requested: str, where: str = "render.variant") -> tuple[str, str | None]:
     """(variant, warning): the fastest usable variant for ``auto``, else the one asked for.
 
     The LLVM check runs before drjit ever loads libLLVM (a bad one aborts the process).
@@ -45,11 +45,11 @@ def choose_variant(requested: str) -> tuple[str, str | None]:
             return "llvm_ad_rgb", None
         return "scalar_rgb", f"warning: using the slow scalar_rgb variant because the LLVM backend is unusable ({reason}); for the 2-4x faster llvm_ad_rgb, {FAST_PATH_HINT}."
     if requested not in available:
-        raise ConfigError(f"render.variant: Mitsuba here has no variant {requested!r} (it has {', '.join(sorted(available))}).")
+        raise ConfigError(f"{where}: Mitsuba here has no variant {requested!r} (it has {', '.join(sorted(available))}).")
     if requested.startswith("llvm") and not ok:
-        raise ConfigError(f"render.variant: {requested} cannot run here: {reason}; {FAST_PATH_HINT}, or use variant auto.")
+        raise ConfigError(f"{where}: {requested} cannot run here: {reason}; {FAST_PATH_HINT}, or use variant auto.")
     if requested.startswith("cuda") and not _cuda_usable():
-        raise ConfigError(f"render.variant: {requested} needs an NVIDIA GPU with CUDA, and none is usable here; use variant auto.")
+        raise ConfigError(f"{where}: {requested} needs an NVIDIA GPU with CUDA, and none is usable here; use variant auto.")
     return requested, None
 
 

@@ -61,6 +61,8 @@ class Context:
     def path(self, key: str, name: str) -> Path:
         """Resolve a file name given under params key ``key``; ParamError if it does not exist."""
         path = (self.base_dir / name).resolve()
+        if path.is_dir():
+            raise ParamError(key, f"{name} is a folder, not a file (looked at {path})")
         if not path.is_file():
             raise ParamError(key, f"file not found: {name} (looked for {path})")
         return path
