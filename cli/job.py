@@ -154,6 +154,7 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
     setup = time.perf_counter() - t0
 
     records: list[dict[str, Any]] = []
+    roles_seen: dict[str, set[str]] = {o.name: set() for o in cfg.objects}
     wanted = set(selected)
     bar = click.progressbar(length=len(selected), label=f"{cfg.scene}: rendering", file=sys.stderr, show_eta=True, show_pos=True) if options.progress else None
     gen_start = time.perf_counter()
@@ -163,6 +164,8 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
             if world.index not in wanted:
                 continue
             generated = time.perf_counter() - gen_start
+            for obj_name, stage in world.by_object.items():
+                roles_seen[obj_name].update(part.role for part in stage.parts)
             for name, target in targets:
                 stem = target / f"stage_{world.index:04d}"
                 files = [stem.with_suffix(f".{fmt}") for fmt in cfg.render.formats]
@@ -185,6 +188,11 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
         if bar is not None:
             bar.render_finish()
 
+    for i, obj in enumerate(cfg.objects):
+        unused = sorted(set(obj.materials) - roles_seen[obj.name])
+        if unused and roles_seen[obj.name]:
+            where = scene.source.where(("objects", i, "materials", unused[0]))
+            echo(f"warning: {where}: {obj.name!r} has no part with role {', '.join(map(repr, unused))}, so that material is unused; its roles are {', '.join(sorted(roles_seen[obj.name]))}.")
     manifest = {
         "scene": cfg.scene,
         "config": str(scene.source.path),
