@@ -53,14 +53,14 @@ def _icosphere(subdivisions: int) -> tuple[np.ndarray, np.ndarray]:
 
 SPHERE_FINE = _icosphere(1)  # 42 vertices, 80 faces
 SPHERE_COARSE = _icosphere(0)  # 12 vertices, 20 faces
-FINE_LIMIT = 2_000  # above this many points use 20-face spheres: Embree builds ~7 µs per triangle here
+FINE_LIMIT = 500  # more points than this get 4-face billboards (or 20-face ellipsoids): Embree builds ~7 µs per triangle here
 
 
 def points_to_mesh(points: Points, toward: np.ndarray | None = None) -> tuple[Mesh, dict[str, np.ndarray]]:
     """Merged spheres (ellipsoids along ``axes``), with per-vertex color/emission/opacity attributes.
 
     Large round clouds seen from ``toward`` (the camera position) become camera-facing
-    quads with sphere-like normals: 2 triangles a point instead of 20 or 80, since
+    hexagons with sphere-like normals: 4 triangles a point instead of 80, since
     Embree's build time, not the render, dominates for many small points.
     """
     n = points.count
@@ -96,8 +96,9 @@ def _spheres(points: Points) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]
     return vertices, normals, faces
 
 
-QUAD_CORNERS = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], np.float64)
-QUAD_FACES = np.array([[0, 1, 2], [0, 2, 3]], np.int32)
+_ANGLES = np.arange(6) * np.pi / 3
+HEXAGON_CORNERS = np.stack([np.cos(_ANGLES), np.sin(_ANGLES)], axis=1) * np.sqrt(2 * np.pi / (3 * np.sqrt(3)))  # area of the disc
+HEXAGON_FACES = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 5]], np.int32)
 
 
 def _billboards(points: Points, toward: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -108,12 +109,11 @@ def _billboards(points: Points, toward: np.ndarray) -> tuple[np.ndarray, np.ndar
     u = np.cross(helper, w)
     u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-12)
     v = np.cross(w, u)
-    side = points.radii.astype(np.float64)[:, None, None] * 0.886  # quad of the disc's area
-    offsets = QUAD_CORNERS[None, :, 0, None] * u[:, None] + QUAD_CORNERS[None, :, 1, None] * v[:, None]
-    vertices = p[:, None] + side * offsets
+    offsets = HEXAGON_CORNERS[None, :, 0, None] * u[:, None] + HEXAGON_CORNERS[None, :, 1, None] * v[:, None]
+    vertices = p[:, None] + points.radii.astype(np.float64)[:, None, None] * offsets
     normals = offsets * 0.6 + w[:, None] * 0.8  # tilted outwards: shades like a sphere
     normals /= np.linalg.norm(normals, axis=2, keepdims=True)
-    faces = (QUAD_FACES[None] + (np.arange(len(p), dtype=np.int32) * 4)[:, None, None]).reshape(-1, 3)
+    faces = (HEXAGON_FACES[None] + (np.arange(len(p), dtype=np.int32) * 6)[:, None, None]).reshape(-1, 3)
     return vertices.reshape(-1, 3), normals.reshape(-1, 3), faces
 
 
