@@ -42,7 +42,7 @@ def main() -> None:
         return r["generate"] + r["scene"] + r["render"] + r["write"]
 
     print(f"{args.config}: {args.frames} frames at {args.width}x{args.height}, {args.spp} spp, {manifest['variant']}; scene builds: {manifest['scene_builds']}")
-    print(f"total {total:.1f} s (setup {manifest['setup_seconds']:.2f} s, includes simulating to the last frame once for framing)")
+    print(f"total {total:.1f} s (setup {manifest['setup_seconds']:.2f} s: framing, lights, ground)")
     for name in ("generate", "scene", "render", "write"):
         print(f"  {name:9s} frame 1 {first[name]:7.3f} s | frames 2..N mean {statistics.fmean(r[name] for r in rest):7.3f} s")
     print(f"frame 2..N cost / frame 1 cost: {statistics.fmean(cost(r) for r in rest) / cost(first):.2f}")
