@@ -512,7 +512,7 @@ def _explain(source: Source, exc: ValidationError, model: Any, prefix: Location)
             known = f" Known keys: {', '.join(allowed)}." if allowed and not hint else ""
             text = f"unknown key {raw_loc[-1]!r}.{hint}{known}"
         elif kind == "missing" and isinstance(full[-1], int):
-            full, text = full[:-1], "needs 3 values (x, y, z or r, g, b), got fewer."
+            full, text = full[:-1], "has too few values."
         elif kind == "missing":
             full, text = full[:-1], f"missing required key {full[-1]!r}."
         elif kind == "union_tag_invalid":

@@ -42,13 +42,14 @@ def similarity_dimension(scales: Sequence[float], weights: Sequence[float] | Non
     return 0.5 * (low + high)
 
 
-def _check_budget(estimate: int, ctx: Context, what: str) -> None:
+def _check_budget(estimate: int, ctx: Context, what: str, key: str = "iterations") -> None:
     """Refuse a stage before building it when its estimated size exceeds the budget."""
     if estimate > ctx.max_bytes:
+        advice = "lower iterations (each one multiplies the size)" if key == "iterations" else f"lower {key}"
         raise BudgetError(
-            "iterations",
+            key,
             f"{what} would need about {estimate / 2**20:,.1f} MiB, over the budget of "
-            f"{ctx.max_bytes / 2**20:,.1f} MiB; lower iterations (each one multiplies the size)",
+            f"{ctx.max_bytes / 2**20:,.1f} MiB; {advice}",
         )
 
 
@@ -496,6 +497,9 @@ def _fern_maps(curl_degrees: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     return linear, shift, FERN_MAPS[:, 6]
 
 
+FERN_BYTES_PER_POINT = 96  # float64 state, random draws and map choice, temporaries, float32 output
+
+
 def fern_stages(p: FernParams, rng: np.random.Generator, ctx: Context) -> Iterator[Stage]:
     """Yield the cloud after 0..n applications of the random IFS operator to every point at once.
 
@@ -504,7 +508,7 @@ def fern_stages(p: FernParams, rng: np.random.Generator, ctx: Context) -> Iterat
     converge to the fern: each point plays the chaos game, all points in parallel,
     so the final cloud is distributed like Barnsley's chaos game with p = .01/.85/.07/.07.
     """
-    _check_budget(p.points * 28, ctx, f"a fern of {p.points:,} points")
+    _check_budget(p.points * FERN_BYTES_PER_POINT, ctx, f"a fern of {p.points:,} points", "points")
     curl = p.curl + (rng.uniform(-p.curl_jitter, p.curl_jitter) if p.curl_jitter else 0.0)
     linear, shift, probability = _fern_maps(curl)
     cumulative = np.cumsum(probability)

@@ -336,7 +336,7 @@ def test_oversized_stages_are_refused_before_building(name, params):
     spec = F.GENERATORS[name]
     with pytest.raises(BudgetError, match="MiB") as error:
         next(spec.stages(spec.params(**params), np.random.default_rng(0), Context(max_bytes=2**30)))
-    assert error.value.key == "iterations"
+    assert error.value.key == ("points" if "points" in params else "iterations")
 
 
 def test_budget_estimate_matches_the_built_stage():

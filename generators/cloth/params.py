@@ -119,10 +119,10 @@ class ClothParams(Params):
     handles: list[Handle] = Field(default_factory=list, description="pinned vertex groups moving along keyframes")
     substeps: Union[Literal["auto"], int] = Field("auto", description="substeps per frame; auto = from the stability bound")
     max_substeps: int = Field(20000, ge=1, description="refuse auto substeps above this (suggest xpbd instead)")
-    iterations: int = Field(8, ge=1, description="XPBD constraint iterations per substep")
+    iterations: int = Field(8, ge=1, le=1000, description="XPBD constraint iterations per substep")
     strain_limiting: bool = Field(False, description="Provot 1995: shorten springs stretched beyond strain_limit")
     strain_limit: float = Field(0.1, gt=0, description="maximum structural strain with strain_limiting (Provot: 10 %)")
-    strain_iterations: int = Field(6, ge=1, description="Jacobi passes of strain limiting per substep")
+    strain_iterations: int = Field(6, ge=1, le=1000, description="Jacobi passes of strain limiting per substep")
     plastic_yield: Optional[float] = Field(None, gt=0, description="strain above which rest lengths creep (plasticity)")
     plastic_rate: float = Field(2.0, ge=0, description="1/s: creep rate of rest lengths above the yield strain")
     tear_strain: Optional[float] = Field(None, gt=0, description="springs/triangles break above this strain; the render mesh splits")
@@ -171,8 +171,8 @@ class ClothParams(Params):
     @field_validator("substeps")
     @classmethod
     def _substeps(cls, value: Union[str, int]) -> Union[str, int]:
-        if isinstance(value, int) and value < 1:
-            raise ValueError("substeps must be at least 1 (or 'auto')")
+        if isinstance(value, int) and not 1 <= value <= 1_000_000:
+            raise ValueError("substeps must be between 1 and 1,000,000 per frame (or 'auto'); for stiff cloth use integrator: xpbd")
         return value
 
     @model_validator(mode="after")

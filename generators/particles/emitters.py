@@ -59,8 +59,14 @@ def emitter_mesh(emitter: Emitter, ctx: Context) -> Mesh | None:
     elif emitter.file is not None:
         import trimesh
 
-        loaded = trimesh.load(ctx.path("emitter.file", emitter.file), force="mesh")
-        mesh = Mesh(np.asarray(loaded.vertices), np.asarray(loaded.faces))
+        path = ctx.path("emitter.file", emitter.file)
+        try:
+            loaded = trimesh.load(path, force="mesh")
+            mesh = Mesh(np.asarray(loaded.vertices), np.asarray(loaded.faces))
+        except Exception as exc:  # noqa: BLE001 - trimesh raises many kinds for a bad file
+            raise ParamError("emitter.file", f"cannot read {emitter.file} as a triangle mesh ({type(exc).__name__}: {exc})") from None
+        if len(mesh.faces) == 0:
+            raise ParamError("emitter.file", f"{emitter.file} has no triangles to emit from")
     else:
         raise ParamError("emitter.shape", "a mesh emitter needs emitter.object or emitter.file")
     if emitter.within is not None:

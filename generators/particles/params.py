@@ -192,6 +192,10 @@ class Heightfield(Collider):
     def _one_source(self) -> "Heightfield":
         if (self.heights is None) == (self.object is None):
             raise ValueError("give either heights or object")
+        if self.heights is not None:
+            widths = {len(row) for row in self.heights}
+            if len(widths) != 1 or len(self.heights) < 2 or min(widths) < 2:
+                raise ValueError("heights must be a grid: at least 2 rows, all of the same length (at least 2)")
         return self
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from ..errors import SimulationError
 from ..registry import Params
@@ -19,6 +19,10 @@ from .droplets import erode_droplets
 
 # (row offset, col offset) of the four neighbours: north, south, west, east
 _SHIFTS = ((-1, 0), (1, 0), (0, -1), (0, 1))
+
+
+MAX_STEPS = 1_000_000  # thermal/hydraulic time steps over all erosion stages
+MAX_DROPLETS = 50_000_000  # droplets over all erosion stages
 
 
 class Erosion(Params):
@@ -44,6 +48,13 @@ class Erosion(Params):
     deposit_speed: float = Field(0.3, gt=0, le=1, description="droplets: fraction of the excess sediment dropped per step")
     gravity: float = Field(4.0, gt=0, description="droplets: speed² gained per unit of height lost")
     radius: float = Field(3.0, ge=1, le=8, description="droplets: radius in cells of the erosion brush")
+
+    @model_validator(mode="after")
+    def _bounded_work(self) -> "Erosion":
+        work, limit, what = (self.iterations * self.droplets, MAX_DROPLETS, "droplets") if self.type == "droplets" else (self.iterations * self.steps, MAX_STEPS, "steps")
+        if work > limit:
+            raise ValueError(f"iterations x {what} = {work:,} is more than {limit:,}; erosion would run for hours. Lower iterations or {what}")
+        return self
 
 
 def _pair(shape: tuple[int, int], dr: int, dc: int) -> tuple[tuple[slice, slice], tuple[slice, slice]]:
