@@ -5,6 +5,7 @@ import functools
 import json
 import os
 import sys
+import warnings
 from pathlib import Path
 from typing import Any, Callable
 
@@ -13,6 +14,7 @@ import click
 from .yamlsource import ConfigError
 
 EXIT_BAD_INPUT = 2
+warnings.formatwarning = lambda message, *args, **kwargs: f"warning: {message}\n"  # no source lines for users
 EXIT_INTERNAL = 1
 
 
