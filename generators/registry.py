@@ -93,16 +93,10 @@ FAMILY_MODULES = ("fractals", "terrain", "lsystem", "particles", "cloth")
 
 
 def all_generators() -> dict[str, GeneratorSpec]:
-    """Every registered generator, by name (families that are not installed are skipped)."""
+    """Every registered generator, by name."""
     found: dict[str, GeneratorSpec] = {}
     for module_name in FAMILY_MODULES:
-        try:
-            module = importlib.import_module(f"{__package__}.{module_name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"{__package__}.{module_name}":
-                raise
-            continue
-        found.update(getattr(module, "GENERATORS", {}))
+        found.update(importlib.import_module(f"{__package__}.{module_name}").GENERATORS)
     return found
 
 
