@@ -32,6 +32,9 @@ def friendly(command: Callable) -> Callable:
             return command(*args, **kwargs)
         except ConfigError as exc:
             _fail(exc.message)
+        except BrokenPipeError:  # `natsim presets | head`: the reader left, which is fine
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            sys.exit(0)
         except KeyboardInterrupt:
             click.echo("\ninterrupted: finished outputs are complete; run again with --resume to continue.", err=True)
             sys.exit(130)
