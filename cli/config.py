@@ -39,12 +39,12 @@ def _distinct(position: Vec3, target: Vec3) -> None:
 
 def conductor_names() -> set[str]:
     """The metals Mitsuba has measured IOR data for (its data/ior folder)."""
-    import importlib.util
+    from importlib import metadata
 
-    spec = importlib.util.find_spec("mitsuba")
-    if spec is None or not spec.submodule_search_locations:
+    try:  # from the installed distribution: mitsuba replaces its module object once a variant is set
+        folder = Path(str(metadata.distribution("mitsuba").locate_file("mitsuba/data/ior")))
+    except metadata.PackageNotFoundError:
         return set()
-    folder = Path(list(spec.submodule_search_locations)[0]) / "data" / "ior"
     return {p.name[: -len(".eta.spd")] for p in folder.glob("*.eta.spd")} | {"none"}
 
 

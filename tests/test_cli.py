@@ -240,3 +240,30 @@ def test_check_fails_on_missing_extra_and_unreadable_references(koch: Path, tmp_
     result = run("check", koch, "--golden", golden)
     assert result.exit_code == 1
     assert "cannot read the reference" in result.output and "does not select" in result.output
+
+
+BOMB = "".join(f"{c}: &{c} [{', '.join([f'*{p}'] * 9)}]\n" for p, c in zip("abcdef", "bcdefg"))
+
+
+@pytest.mark.parametrize(
+    "text,expected",
+    [
+        ("a: &a [x, x, x, x, x, x, x, x, x]\n" + BOMB + KOCH, "expands to"),
+        (KOCH.replace("seed: 3", "seed: 3\nseed: 4"), "bad.yaml:3: seed: duplicate key 'seed' (first given on line 2)"),
+        (KOCH.replace("iterations: 3", "iterations: 3, size: .inf"), "finite number"),
+        (KOCH.replace("color: [0.8, 0.9, 1.0]", "color: [5, 0.9, 1.0]"), "objects[0].material.color[0]"),
+        (KOCH.replace("{type: diffuse, color: [0.8, 0.9, 1.0]}", "{type: conductor, metal: Gold}"), "unknown metal 'Gold'"),
+        (KOCH.replace("objects:", "camera: {position: [1, 1, 1], look_at: [1, 1, 1]}\nobjects:"), "same point"),
+        (KOCH.replace("objects:", "lights: [{type: environment, filename: sky.exr}]\nobjects:"), "lights[0].filename: environment map not found"),
+        (KOCH.replace("objects:", "lights: [{type: directional, direction: [0, 0, 0]}]\nobjects:"), "zero vector"),
+    ],
+    ids=["alias-bomb", "duplicate-key", "infinity", "reflectance", "metal", "camera", "envmap", "direction"],
+)
+def test_more_bad_configs_are_refused_with_their_place(tmp_path: Path, text: str, expected: str) -> None:
+    assert expected in bad(tmp_path, text)
+
+
+def test_a_material_for_a_role_the_object_lacks_is_warned_about(koch: Path, tmp_path: Path) -> None:
+    koch.write_text(KOCH.replace("    material: {type: diffuse, color: [0.8, 0.9, 1.0]}", "    materials: {leafz: {type: diffuse}}"))
+    result = CliRunner().invoke(cli, ["render", str(koch), "--out", str(tmp_path), "--stages", "0", "--quiet"])
+    assert result.exit_code == 0 and "role 'leafz'" in result.output
