@@ -7,7 +7,7 @@
 scene: cloth
 seed: 1
 render: {width: 480, height: 240, spp: 32}
-camera: {position: [0.4, 1.8, 3.9], look_at: [0.0, 0.4, 0.4], up: [0, 1, 0], fov: 44}
+camera: {position: [0.3, 0.75, 3.3], look_at: [0.0, 0.45, 0.0], up: [0, 1, 0], fov: 38}
 lights:
   - {type: constant, radiance: 0.35}
   - {type: directional, direction: [-0.4, -1, -0.7], irradiance: 3}
