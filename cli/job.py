@@ -155,6 +155,7 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
 
     records: list[dict[str, Any]] = []
     roles_seen: dict[str, set[str]] = {o.name: set() for o in cfg.objects}
+    black_warned = False
     wanted = set(selected)
     bar = click.progressbar(length=len(selected), label=f"{cfg.scene}: rendering", file=sys.stderr, show_eta=True, show_pos=True) if options.progress else None
     gen_start = time.perf_counter()
@@ -174,6 +175,9 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
                     continue
                 shapes = world_shapes(cfg, world, name, ground, view.position)
                 image, timing = render_passes(renderers[name], shapes, cfg.seed + world.index)
+                if not black_warned and not np.any(image > 0):
+                    black_warned = True
+                    echo(f"warning: stage {world.index} rendered completely black: nothing in view is lit or emits light (lights: {len(lights)}, camera at {np.round(view.position, 3).tolist()}).")
                 t_write = time.perf_counter()
                 if "exr" in cfg.render.formats:
                     write_exr(stem.with_suffix(".exr"), image)

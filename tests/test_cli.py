@@ -267,3 +267,9 @@ def test_a_material_for_a_role_the_object_lacks_is_warned_about(koch: Path, tmp_
     koch.write_text(KOCH.replace("    material: {type: diffuse, color: [0.8, 0.9, 1.0]}", "    materials: {leafz: {type: diffuse}}"))
     result = CliRunner().invoke(cli, ["render", str(koch), "--out", str(tmp_path), "--stages", "0", "--quiet"])
     assert result.exit_code == 0 and "role 'leafz'" in result.output
+
+
+def test_a_black_render_is_warned_about(koch: Path, tmp_path: Path) -> None:
+    koch.write_text(KOCH.replace("objects:", "lights: []\nobjects:"))
+    result = CliRunner().invoke(cli, ["render", str(koch), "--out", str(tmp_path), "--stages", "0", "--quiet"])
+    assert result.exit_code == 0 and "completely black" in result.output
