@@ -39,8 +39,7 @@ def mitsuba_seconds(config: Path, variant: str, stages: str, repeats: int) -> fl
 
     from natsim.cli.assemble import build_scene
     from natsim.cli.config import load_scene
-    from natsim.cli.framing import default_lights, frame
-    from natsim.cli.job import iterate_scene, scene_bbox, scene_ground, world_shapes
+    from natsim.cli.job import iterate_scene, scene_setup, world_shapes
     from natsim.cli.pipeline import SceneRun
 
     mi.set_variant(variant)
@@ -48,11 +47,8 @@ def mitsuba_seconds(config: Path, variant: str, stages: str, repeats: int) -> fl
     run = SceneRun(scene)
     selected = run.select(stages, "stages")
     worlds = [w for w in iterate_scene(run, selected[-1]) if w.index in selected]
-    planar = all(s.planar for s in worlds[-1].by_object.values())
-    bbox = scene_bbox(list(worlds[-1].by_object.values()))
-    view = frame(scene.config.camera, bbox, planar)
-    lights = scene.config.lights if scene.config.lights is not None else default_lights(planar)
-    shapes = [world_shapes(scene.config, w, None, scene_ground(scene.config, bbox), view.position) for w in worlds]
+    view, lights, ground = scene_setup(scene.config, worlds[-1])
+    shapes = [world_shapes(scene.config, w, None, ground, view.position) for w in worlds]
     times = []
     for _ in range(repeats):
         start = time.perf_counter()

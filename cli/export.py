@@ -15,13 +15,12 @@ from natsim.generators.geometry import Curves, Instances, Mesh, Points, merge_in
 
 from . import config as C
 from .assemble import light_dicts, sensor_dict, write_curve_file
-from .framing import default_lights, frame
-from .job import iterate_scene, output_dir, scene_bbox, scene_ground
+from .job import iterate_scene, output_dir, scene_setup, world_shapes
 from .materials import bsdf_dict, emitter_dict
 from .outputs import atomic_path
 from .pipeline import SceneRun
 from .render import activate, choose_variant
-from .shapes import ShapeData, points_to_mesh, stage_shapes
+from .shapes import points_to_mesh
 
 
 def curves_to_mesh(curves: Curves, sides: int = 6) -> Mesh:
@@ -118,19 +117,10 @@ def _export_xml(scene: C.Scene, run: SceneRun, folder: Path, selected: list[int]
     variant, _ = choose_variant(cfg.render.variant, scene.source.where(("render", "variant")))
     activate(variant)
     worlds = [w for w in iterate_scene(run, selected[-1]) if w.index in selected]
-    bbox = scene_bbox([s for w in worlds[-1:] for s in w.by_object.values()])
-    planar = all(s.planar for s in worlds[-1].by_object.values())
-    view = frame(cfg.camera, bbox, planar)
-    lights = cfg.lights if cfg.lights is not None else default_lights(planar)
+    view, lights, ground = scene_setup(cfg, worlds[-1])
     written = []
     for world in worlds:
-        shapes: dict[str, ShapeData] = {}
-        for obj in cfg.objects:
-            if obj.visible:
-                shapes.update(stage_shapes(obj, world.by_object[obj.name], view.position))
-        ground = scene_ground(cfg, bbox)
-        if ground is not None:
-            shapes["ground"] = ground
+        shapes = world_shapes(cfg, world, None, ground, view.position)
         doc: dict[str, Any] = {"type": "scene", "integrator": {"type": "path", "max_depth": cfg.render.max_depth}, "sensor": sensor_dict(view, cfg.render)}
         doc.update(light_dicts(lights, scene.base_dir))
         for key, shape in shapes.items():

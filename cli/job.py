@@ -7,6 +7,7 @@ import os
 import platform
 import sys
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -18,7 +19,7 @@ from natsim.generators.geometry import Stage, bounding_box
 
 from . import config as C
 from .assemble import ground_shape
-from .framing import default_lights, frame, ground_height
+from .framing import View, default_lights, frame, ground_height
 from .materials import GROUND
 from .outputs import contact_sheet, file_hash, read_png, to_srgb8, write_exr, write_gif, write_json, write_png
 from .pipeline import VERSION, SceneRun
@@ -92,6 +93,16 @@ def scene_ground(cfg: C.SceneConfig, bbox: np.ndarray | None) -> ShapeData | Non
     return ground_shape(height, size, cfg.ground_plane.material or GROUND)
 
 
+def scene_setup(cfg: C.SceneConfig, reference: StageWorld | None) -> tuple[View, list, ShapeData | None]:
+    """Camera, lights and ground of a scene, framed on ``reference`` (the last stage asked for;
+    None when the config fixes the camera and the ground)."""
+    stages = list(reference.by_object.values()) if reference is not None else []
+    bbox = scene_bbox(stages)
+    planar = bool(stages) and all(s.planar for s in stages)
+    lights = cfg.lights if cfg.lights is not None else default_lights(planar)
+    return frame(cfg.camera, bbox, planar), lights, scene_ground(cfg, bbox)
+
+
 def world_shapes(scene: C.SceneConfig, world: StageWorld, only: str | None, ground: ShapeData | None, toward: np.ndarray | None = None) -> dict[str, ShapeData]:
     """The shapes of stage ``world`` (of one object only, if ``only``), plus the ground."""
     shapes: dict[str, ShapeData] = {}
@@ -141,12 +152,8 @@ def render_scene(scene: C.Scene, options: RenderOptions, echo: Callable[[str], N
 
     t0 = time.perf_counter()
     needs_bbox = cfg.camera.position is None or (cfg.ground_plane is not None and (cfg.ground_plane.height is None or cfg.ground_plane.size is None))
-    reference = list(iterate_scene(run, selected[-1]))[-1] if needs_bbox else None
-    bbox = scene_bbox(list(reference.by_object.values())) if reference else None
-    planar = bool(reference) and all(s.planar for s in reference.by_object.values())
-    view = frame(cfg.camera, bbox, planar)
-    lights = cfg.lights if cfg.lights is not None else default_lights(planar)
-    ground = scene_ground(cfg, bbox)
+    reference = deque(iterate_scene(run, selected[-1]), maxlen=1)[0] if needs_bbox else None
+    view, lights, ground = scene_setup(cfg, reference)
     targets: list[tuple[str | None, Path]] = [(None, folder)]
     if options.each:
         targets += [(o.name, folder / o.name) for o in cfg.objects]
