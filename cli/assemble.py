@@ -15,7 +15,7 @@ import numpy as np
 
 from . import config as C
 from .framing import View
-from .materials import bsdf_dict, emitter_dict
+from .materials import bsdf_dict, emitter_dict, rgb
 from .shapes import ShapeData
 from .yamlsource import ConfigError
 
@@ -24,11 +24,6 @@ def _mi():
     import mitsuba as mi
 
     return mi
-
-
-def _rgb(value: Any) -> dict:
-    v = [float(value)] * 3 if isinstance(value, (int, float)) else [float(x) for x in value]
-    return {"type": "rgb", "value": v}
 
 
 def sensor_dict(view: View, render: C.RenderSettings) -> dict:
@@ -52,11 +47,11 @@ def light_dicts(lights: list, base_dir: Path) -> dict[str, dict]:
     for i, light in enumerate(lights):
         key = f"light_{i}"
         if light.type == "constant":
-            out[key] = {"type": "constant", "radiance": _rgb(light.radiance)}
+            out[key] = {"type": "constant", "radiance": rgb(light.radiance)}
         elif light.type == "environment":
             out[key] = {"type": "envmap", "filename": str((base_dir / light.filename).resolve()), "scale": light.scale}
         elif light.type == "directional":
-            out[key] = {"type": "directional", "direction": [float(x) for x in light.direction], "irradiance": _rgb(light.irradiance)}
+            out[key] = {"type": "directional", "direction": [float(x) for x in light.direction], "irradiance": rgb(light.irradiance)}
         elif light.type == "sky":
             el, az = math.radians(light.elevation), math.radians(light.azimuth)
             # sunsky is Z-up: its frame is rotated so that its zenith is our +Y; the sun
@@ -72,15 +67,15 @@ def light_dicts(lights: list, base_dir: Path) -> dict[str, dict]:
                 "sun_scale": light.sun_scale * light.scale,
             }
         elif light.type == "point":
-            out[key] = {"type": "point", "position": [float(x) for x in light.position], "intensity": _rgb(light.intensity)}
+            out[key] = {"type": "point", "position": [float(x) for x in light.position], "intensity": rgb(light.intensity)}
         elif light.type == "area":
             half = light.size / 2
             to_world = mi.ScalarTransform4f().look_at(origin=list(light.position), target=list(light.look_at), up=_any_up(light.position, light.look_at))
             out[key] = {
                 "type": "rectangle",
                 "to_world": to_world @ mi.ScalarTransform4f().scale([half, half, 1]),
-                "emitter": {"type": "area", "radiance": _rgb(light.radiance)},
-                "bsdf": {"type": "diffuse", "reflectance": _rgb(0.0)},
+                "emitter": {"type": "area", "radiance": rgb(light.radiance)},
+                "bsdf": {"type": "diffuse", "reflectance": rgb(0.0)},
             }
     return out
 

@@ -33,8 +33,10 @@ def material_for(obj: C.SceneObject, role: str, single_role: bool, has_colors: b
     return ROLE_DEFAULTS.get(role, DEFAULT_SURFACE)
 
 
-def _rgb(value: Any) -> dict:
-    return {"type": "rgb", "value": [float(v) for v in value]}
+def rgb(value: Any) -> dict:
+    """A Mitsuba RGB value from a color triple or a gray level."""
+    v = [float(value)] * 3 if isinstance(value, (int, float)) else [float(x) for x in value]
+    return {"type": "rgb", "value": v}
 
 
 def _alpha(roughness: float) -> float:
@@ -45,24 +47,24 @@ def bsdf_dict(material: Any, has_colors: bool) -> dict:
     """The Mitsuba BSDF of a material (emissive materials get a black diffuse BSDF)."""
     kind = material.type
     if kind == "diffuse":
-        bsdf = {"type": "diffuse", "reflectance": _rgb(material.color)}
+        bsdf = {"type": "diffuse", "reflectance": rgb(material.color)}
     elif kind == "plastic":
-        bsdf = {"type": "plastic", "diffuse_reflectance": _rgb(material.color)}
+        bsdf = {"type": "plastic", "diffuse_reflectance": rgb(material.color)}
         if material.roughness > 0:
-            bsdf = {"type": "roughplastic", "diffuse_reflectance": _rgb(material.color), "alpha": _alpha(material.roughness)}
+            bsdf = {"type": "roughplastic", "diffuse_reflectance": rgb(material.color), "alpha": _alpha(material.roughness)}
     elif kind == "conductor":
         bsdf = {"type": "conductor", "material": material.metal}
         if material.roughness > 0:
             bsdf = {"type": "roughconductor", "material": material.metal, "alpha": _alpha(material.roughness)}
     elif kind == "dielectric":
-        bsdf = {"type": "dielectric", "int_ior": material.ior, "specular_transmittance": _rgb(material.tint)}
+        bsdf = {"type": "dielectric", "int_ior": material.ior, "specular_transmittance": rgb(material.tint)}
         if material.roughness > 0:
-            bsdf = {"type": "roughdielectric", "int_ior": material.ior, "alpha": _alpha(material.roughness), "specular_transmittance": _rgb(material.tint)}
+            bsdf = {"type": "roughdielectric", "int_ior": material.ior, "alpha": _alpha(material.roughness), "specular_transmittance": rgb(material.tint)}
         return bsdf
     elif kind == "emissive":
-        return {"type": "diffuse", "reflectance": _rgb((0.0, 0.0, 0.0))}
+        return {"type": "diffuse", "reflectance": rgb((0.0, 0.0, 0.0))}
     elif kind == "vertex_color":
-        texture = {"type": "mesh_attribute", "name": "vertex_color"} if has_colors else _rgb((0.7, 0.7, 0.7))
+        texture = {"type": "mesh_attribute", "name": "vertex_color"} if has_colors else rgb((0.7, 0.7, 0.7))
         bsdf = {"type": "diffuse", "reflectance": texture}
         if material.roughness is not None:  # (rough)plastic cannot take a mesh attribute in Mitsuba 3.9
             bsdf = {"type": "principled", "base_color": texture, "roughness": float(material.roughness)}
@@ -71,8 +73,8 @@ def bsdf_dict(material: Any, has_colors: bool) -> dict:
 
         texture = {
             "type": "checkerboard",
-            "color0": _rgb(material.color),
-            "color1": _rgb(material.color2),
+            "color0": rgb(material.color),
+            "color1": rgb(material.color2),
             "to_uv": mi.ScalarTransform3f().scale([material.scale, material.scale]),
         }
         bsdf = {"type": "diffuse", "reflectance": texture}
@@ -87,5 +89,5 @@ def emitter_dict(material: Any, has_emission: bool) -> dict | None:
         scale = material.strength if material.type == "emissive" else 1.0
         return {"type": "area", "radiance": {"type": "mesh_attribute", "name": "vertex_emission", "scale": scale}}
     if material.type == "emissive":
-        return {"type": "area", "radiance": _rgb([c * material.strength for c in material.color])}
+        return {"type": "area", "radiance": rgb([c * material.strength for c in material.color])}
     return None
