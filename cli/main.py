@@ -146,10 +146,10 @@ def inspect(config: str, stages: str | None, as_json: bool) -> None:
     run = SceneRun(scene)
     origin = "--stages" if stages is not None else scene.source.where(("stages",))
     report = []
+    selected = set(run.select(stages if stages is not None else scene.config.stages, origin))
     for plan in scene.objects:
         count = run.stage_count(plan)
-        wanted = set(run.select(stages if stages is not None else scene.config.stages, origin))
-        wanted = {k for k in wanted if k < count} or {count - 1}
+        wanted = {k for k in selected if k < count} or {count - 1}
         summaries = [stage_summary(s) for s in run.stages(plan, max(wanted)) if s.index in wanted]
         dim = plan.spec.dimension(plan.params) if plan.spec.dimension else None
         entry = {"name": plan.config.name, "generator": plan.spec.name, "stage_count": count, "stages": summaries}
